@@ -160,6 +160,7 @@ Status Engine::Initialize() {
   with_rolling = false;
   for (const PairCoeffs& pc : pair_table) with_rolling |= pc.rolling == RollingModel::kEpsd;
   BuildSpeciesTable();
+  lane_rolling = pair_table[s.k[0].mat * num_mat + s.k[0].mat].rolling;
   // Stable time step from the smallest Rayleigh time over all component spheres.
   t_rayleigh = std::numeric_limits<double>::infinity();
   double r_min = std::numeric_limits<double>::infinity(), r_limiting = 0;

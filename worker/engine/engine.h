@@ -105,6 +105,9 @@ class Engine {
   std::vector<PairCoeffs> pair_table;
   int num_mat = 0;
   bool with_rolling = false;          // some pair uses EPSD: keep rolling torque histories
+  // The rolling model of the first sphere's own material pair: contacts with it run through
+  // the lane kernel (kEpsd: none do).
+  RollingModel lane_rolling = RollingModel::kEpsd;
   std::vector<SpeciesPair> species_table;  // num_species^2, empty when there are too many
   int num_species = 0;
   double dt = 0, t_rayleigh = 0, skin = 0, time = 0;
@@ -149,6 +152,11 @@ class Engine {
   Status SaveCheckpoint(const std::string& path) const;
   Status LoadCheckpoint(const std::string& path);
 
+  // Statistics slot of a pair of groups, of a group against walls; how many slots.
+  int PairType(int ga, int gb) const;
+  int WallType(int g) const;
+  int NumTypes() const;
+
  private:
   friend class EngineTest;
   void UpdateWalls(double t);
@@ -172,9 +180,6 @@ class Engine {
   Vec3 SyncAngularVelocity(int sphere) const;
   Vec3 SyncClumpVelocity(int clump) const;
   Vec3 SyncClumpAngularMomentum(int clump) const;
-  int PairType(int ga, int gb) const;
-  int WallType(int g) const;
-  int NumTypes() const;
 };
 
 // Angular velocity R I^-1 R^T L of a body with principal moments `inertia` and orientation q.

@@ -1,0 +1,269 @@
+// Engine::PairForces: the sphere-sphere contact loop.
+//
+// Per thread, over its contiguous range of owners: pass 1 (branch-free) collects the list
+// pairs that touch into a block; pass 2 runs the contacts of the block kLanes at a time through
+// HertzMindlinLanes. A group falls back to one contact at a time through HertzMindlin when a
+// lane needs what the lane kernel does not do (EPSD rolling, a rolling model other than the
+// run's usual one, spheres without a species). Forces on the thread's own owners go straight
+// into the main array; those on partners owned by another thread (near the ends of the range)
+// into the thread's buffer, added in a fixed order after the loop.
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+
+#include "worker/engine/engine.h"
+#include "worker/engine/hertz_mindlin_lanes.h"
+
+namespace dem {
+namespace {
+
+// Touching list pairs gathered before they are computed: enough for the lanes to stay full,
+// few enough that the owners' data is still in L1 when pass 2 reads it.
+constexpr int kBlock = 64;
+
+class PairLoop {
+ public:
+  PairLoop(Engine& e, int tid)
+      : e_(e),
+        main_(e.s.load.data()),
+        mine_(e.threads > 1 ? e.buf[tid].data() : e.s.load.data()),
+        kin_(e.s.k.data()),
+        pos_(e.s.p.data()),
+        other_(e.pairs.other.data()),
+        hist_(e.pairs.hist.data()),
+        rolling_(e.with_rolling ? e.pairs.rolling.data() : nullptr),
+        species_(e.species_table.data()),
+        ns_(e.num_species),
+        nm_(e.num_mat),
+        i0_(e.thread_begin[tid]),
+        i1_(e.thread_begin[tid + 1]),
+        dt_(e.dt),
+        tensile_(e.opt.allow_tensile_normal),
+        stats_(e.stats_requested ? &e.stats_acc[tid] : nullptr) {}
+
+  // Computes the touching pairs (k[q], owner i[q]), q < m.
+  void Run(const int* k, const int* i, int m) {
+    int q = 0;
+    switch (e_.lane_rolling) {
+      case RollingModel::kNone: q = Lanes<RollingModel::kNone>(k, i, m); break;
+      case RollingModel::kCdt: q = Lanes<RollingModel::kCdt>(k, i, m); break;
+      case RollingModel::kCdtLiggghts: q = Lanes<RollingModel::kCdtLiggghts>(k, i, m); break;
+      case RollingModel::kEpsd: break;
+    }
+    for (; q < m; ++q) One(k[q], i[q]);
+  }
+
+  int contacts() const { return contacts_; }
+  int lo() const { return lo_; }
+  int hi() const { return hi_; }
+
+ private:
+  template <RollingModel kRolling>
+  int Lanes(const int* k, const int* i, int m) {
+    int q = 0;
+    for (; q + kLanes <= m; q += kLanes) {
+      LaneContactIn<Pack> in{};  // (every lane is set below; {} keeps -Wmaybe-uninitialized quiet)
+      bool ok = true;
+      for (int l = 0; l < kLanes; ++l) {
+        const int kk = k[q + l], a = i[q + l], b = other_[kk];
+        const SpherePos& pa = pos_[a];
+        const SpherePos& pb = pos_[b];
+        const SphereKin& ka = kin_[a];
+        const SphereKin& kb = kin_[b];
+        const PairCoeffs& pc = e_.pair_table[ka.mat * nm_ + kb.mat];
+        ok &= (ka.species >= 0) & (kb.species >= 0) & (pc.rolling == kRolling);
+        const SpeciesPair& sp = species_[std::max(ka.species, 0) * ns_ + std::max(kb.species, 0)];
+        in.d.x[l] = pa.x.x - pb.x.x;
+        in.d.y[l] = pa.x.y - pb.x.y;
+        in.d.z[l] = pa.x.z - pb.x.z;
+        in.rs[l] = pa.r + pb.r;
+        in.r_i[l] = pa.r;
+        in.r_j[l] = pb.r;
+        in.r_eff[l] = sp.r_eff;
+        in.m_eff[l] = sp.m_eff;
+        Put(in.v_i, l, ka.v);
+        Put(in.w_i, l, ka.w);
+        Put(in.v_j, l, kb.v);
+        Put(in.w_j, l, kb.w);
+        Put(in.shear, l, hist_[kk].shear);
+        in.e_star[l] = pc.e_star;
+        in.g_star[l] = pc.g_star;
+        in.damp[l] = pc.damp;
+        in.damp_t[l] = pc.damp_ratio_t;
+        in.mu_s[l] = pc.mu_s;
+        in.mu_r[l] = pc.mu_r;
+      }
+      if (!ok) {  // a lane the lane kernel cannot do (never in a run of one particle kind)
+        for (int l = 0; l < kLanes; ++l) One(k[q + l], i[q + l]);
+        continue;
+      }
+      LaneContactOut<Pack> out;
+      HertzMindlinLanes<kRolling>(in, dt_, tensile_, out);
+      for (int l = 0; l < kLanes; ++l) {
+        const int kk = k[q + l];
+        hist_[kk].shear = Get(out.shear, l);
+        ContactForce cf;
+        cf.force = Get(out.force, l);
+        cf.torque_i = Get(out.torque_i, l);
+        cf.torque_j = Get(out.torque_j, l);
+        cf.fn = out.fn[l];
+        cf.ft = Get(out.ft, l);
+        Apply(i[q + l], other_[kk], cf, Get(out.n, l), out.overlap[l]);
+      }
+    }
+    return q;
+  }
+
+  // One contact through the general kernel.
+  void One(int k, int a) {
+    const int b = other_[k];
+    const SpherePos& pa = pos_[a];
+    const SpherePos& pb = pos_[b];
+    const SphereKin& ka = kin_[a];
+    const SphereKin& kb = kin_[b];
+    const Vec3 d = pa.x - pb.x;
+    const double rs = pa.r + pb.r;
+    const double dist = std::sqrt(Norm2(d));
+    ContactGeometry g;
+    g.n = (1.0 / dist) * d;
+    g.overlap = rs - dist;
+    g.r_i = pa.r;
+    g.r_j = pb.r;
+    if (ka.species >= 0 && kb.species >= 0) {
+      const SpeciesPair& sp = species_[ka.species * ns_ + kb.species];
+      g.r_eff = sp.r_eff;
+      g.m_eff = sp.m_eff;
+    } else {
+      const double* mass = e_.s.mass.data();
+      g.r_eff = pa.r * pb.r / rs;
+      g.m_eff = mass[a] * mass[b] / (mass[a] + mass[b]);
+    }
+    g.v_i = ka.v;
+    g.w_i = ka.w;
+    g.v_j = kb.v;
+    g.w_j = kb.w;
+    g.wall = false;
+    ContactForce cf;
+    HertzMindlin(e_.pair_table[ka.mat * nm_ + kb.mat], g, dt_, tensile_, hist_[k],
+                 rolling_ ? rolling_ + k : nullptr, cf);
+    Apply(a, b, cf, g.n, g.overlap);
+  }
+
+  void Apply(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
+    main_[a].f += cf.force;
+    main_[a].t += cf.torque_i;
+    SphereLoad* dst = main_;
+    if (b < i0_ || b >= i1_) {
+      dst = mine_;
+      lo_ = std::min(lo_, b);
+      hi_ = std::max(hi_, b);
+    }
+    dst[b].f -= cf.force;
+    dst[b].t += cf.torque_j;
+    ++contacts_;
+    if (stats_) (*stats_)[e_.PairType(kin_[a].group, kin_[b].group)].Add(cf, n, overlap);
+  }
+
+  static void Put(V3<Pack>& p, int l, Vec3 v) {
+    p.x[l] = v.x;
+    p.y[l] = v.y;
+    p.z[l] = v.z;
+  }
+  static Vec3 Get(const V3<Pack>& p, int l) { return {p.x[l], p.y[l], p.z[l]}; }
+
+  Engine& e_;
+  SphereLoad* __restrict main_;
+  SphereLoad* __restrict mine_;
+  const SphereKin* __restrict kin_;
+  const SpherePos* __restrict pos_;
+  const int* __restrict other_;
+  ContactHistory* __restrict hist_;
+  Vec3* rolling_;
+  const SpeciesPair* species_;
+  const int ns_, nm_, i0_, i1_;
+  const double dt_;
+  const bool tensile_;
+  std::vector<ContactAcc>* stats_;
+  int contacts_ = 0;
+  int lo_ = 1 << 30, hi_ = -1;
+};
+
+}  // namespace
+
+void Engine::PairForces() {
+  int contacts = 0;
+#pragma omp parallel num_threads(threads) reduction(+ : contacts)
+  {
+    const int tid = omp_get_thread_num();
+    PairLoop loop(*this, tid);
+    const int* __restrict other = pairs.other.data();
+    const int* __restrict start = pairs.start.data();
+    const SpherePos* __restrict pos = s.p.data();
+    ContactHistory* __restrict hist = pairs.hist.data();
+    uint8_t* __restrict active = pairs.active.data();
+    Vec3* rolling = with_rolling ? pairs.rolling.data() : nullptr;
+    std::vector<int> tk(2 * kBlock), ti(2 * kBlock);
+    int m = 0;
+    const int i0 = thread_begin[tid], i1 = thread_begin[tid + 1];
+    for (int i = i0; i < i1; ++i) {
+      const int k0 = start[i], k1 = start[i + 1];
+      if (k0 == k1) continue;
+      if (static_cast<int>(tk.size()) < m + k1 - k0) {
+        tk.resize(m + k1 - k0);
+        ti.resize(m + k1 - k0);
+      }
+      // Pass 1 (branch-free): which list pairs touch. Whether a pair touches is a coin toss in
+      // a flowing packing, so branching on it here would mispredict about half the time.
+      const SpherePos pa = pos[i];
+      for (int k = k0; k < k1; ++k) {
+        const SpherePos& pb = pos[other[k]];
+        const double rs = pa.r + pb.r;
+        const int t = Norm2(pa.x - pb.x) < rs * rs;
+        tk[m] = k;
+        ti[m] = i;
+        m += t;
+        if (active[k] & !t) {  // a contact ended: its history ends with it
+          hist[k] = ContactHistory{};
+          if (rolling) rolling[k] = Vec3{};
+        }
+        active[k] = static_cast<uint8_t>(t);
+      }
+      if (m >= kBlock) {
+        // Whole groups of lanes now; the rest waits for the next block.
+        const int done = m - m % kLanes;
+        loop.Run(tk.data(), ti.data(), done);
+        for (int q = done; q < m; ++q) {
+          tk[q - done] = tk[q];
+          ti[q - done] = ti[q];
+        }
+        m -= done;
+      }
+    }
+    loop.Run(tk.data(), ti.data(), m);
+    contacts = loop.contacts();
+    buf_lo[tid] = loop.lo();
+    buf_hi[tid] = loop.hi();
+#pragma omp barrier
+    // Fixed-order reduction of the buffered entries into the main arrays.
+    if (threads > 1) {
+      int q0 = static_cast<int>(s.size()), q1 = -1;
+      for (int t = 0; t < threads; ++t) {
+        q0 = std::min(q0, buf_lo[t]);
+        q1 = std::max(q1, buf_hi[t]);
+      }
+#pragma omp for schedule(static)
+      for (int q = q0; q <= q1; ++q) {
+        for (int t = 0; t < threads; ++t) {
+          if (q < buf_lo[t] || q > buf_hi[t]) continue;
+          s.load[q].f += buf[t][q].f;
+          s.load[q].t += buf[t][q].t;
+          buf[t][q] = SphereLoad{};
+        }
+      }
+    }
+  }
+  last_contacts = contacts;
+}
+
+}  // namespace dem
