@@ -22,13 +22,13 @@ namespace dem {
 // member takes its position and velocity from its clump.
 // Where a sphere is: the only thing the contact loop reads of the list pairs that do not touch
 // (more than half of them), so it is kept dense, 32 bytes a sphere.
-struct SpherePos {
+struct alignas(32) SpherePos {  // (aligned: never across two cache lines)
   Vec3 x;           // position, m
   double r;         // radius, m
 };
 
 // What the contact loop reads of a touching neighbour besides its position: one cache line.
-struct SphereKin {
+struct alignas(64) SphereKin {  // (aligned: one cache line)
   Vec3 v;           // velocity of the centre, m/s
   Vec3 w;           // angular velocity, rad/s
   int mat;          // material id

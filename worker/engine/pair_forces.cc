@@ -21,6 +21,8 @@ namespace {
 // Touching list pairs gathered before they are computed: enough for the lanes to stay full,
 // few enough that the owners' data is still in L1 when pass 2 reads it.
 constexpr int kBlock = 64;
+// How many contacts ahead pass 2 prefetches.
+constexpr int kPrefetch = 4 * kLanes;
 
 class PairLoop {
  public:
@@ -63,6 +65,15 @@ class PairLoop {
   int Lanes(const int* k, const int* i, int m) {
     int q = 0;
     for (; q + kLanes <= m; q += kLanes) {
+      // The partners' velocities and loads are the accesses that miss in a big system (the
+      // owners' stream in order, the positions were read by pass 1): ask for them ahead.
+      if (q + kPrefetch + kLanes <= m) {
+        for (int l = 0; l < kLanes; ++l) {
+          const int b = other_[k[q + kPrefetch + l]];
+          __builtin_prefetch(kin_ + b);
+          __builtin_prefetch(main_ + b, 1);
+        }
+      }
       LaneContactIn<Pack> in{};  // (every lane is set below; {} keeps -Wmaybe-uninitialized quiet)
       bool ok = true;
       for (int l = 0; l < kLanes; ++l) {
