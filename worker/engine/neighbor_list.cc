@@ -62,14 +62,14 @@ struct Level {
 
 }  // namespace
 
-void InitHistory(bool with_rolling, const NeighborList& old, NeighborList* out) {
+void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out) {
   out->hist.assign(out->other.size(), ContactHistory{});
   out->active.assign(out->other.size(), 0);
   out->rolling.assign(with_rolling ? out->other.size() : 0, Vec3{});
   const bool copy_rolling = with_rolling && old.rolling.size() == old.size();
   const size_t owners = out->start.size() - 1;
   if (old.start.size() != owners + 1 || old.size() == 0) return;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads) schedule(static)
   for (long i = 0; i < static_cast<long>(owners); ++i) {
     const int o0 = old.start[i], o1 = old.start[i + 1];
     if (o0 == o1) continue;
@@ -169,7 +169,7 @@ void AssembleList(const std::vector<std::vector<int>>& parts, const std::vector<
   out->other.clear();
   out->other.reserve(out->start[n]);
   for (const auto& p : parts) out->other.insert(out->other.end(), p.begin(), p.end());
-  InitHistory(with_rolling, old, out);
+  InitHistory(with_rolling, std::max<int>(1, static_cast<int>(parts.size())), old, out);
 }
 
 }  // namespace dem

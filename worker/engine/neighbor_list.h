@@ -40,7 +40,7 @@ void AssembleList(const std::vector<std::vector<int>>& parts, const std::vector<
 
 // Sizes the histories of `out` for its pairs (zero, inactive), then copies the history of each
 // pair found in `old` (same owner and partner) that was active there.
-void InitHistory(bool with_rolling, const NeighborList& old, NeighborList* out);
+void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out);
 
 }  // namespace dem
 
