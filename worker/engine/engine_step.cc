@@ -18,7 +18,20 @@ inline void RotateAboutBodyAxis(int k, double h, const Vec3& inertia, Vec3& lb,
   const double lk = k == 0 ? lb.x : (k == 1 ? lb.y : lb.z);
   const double ik = k == 0 ? inertia.x : (k == 1 ? inertia.y : inertia.z);
   const double phi = h * lk / ik;
-  const double cp = std::cos(phi), sp = std::sin(phi);
+  // cos and sin of phi/2 (for the quaternion) and, by the double-angle formulas, of phi. The
+  // angle is tiny in a time step (|w| dt << 1): a Taylor series to x^9 is exact to rounding
+  // below |phi/2| = 0.1 and far cheaper than sincos, which took 8 % of a clump flow step.
+  const double x = 0.5 * phi;
+  double ch, sh;
+  if (std::abs(x) < 0.1) {
+    const double x2 = x * x;
+    ch = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56 * (1 - x2 / 90))));
+    sh = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42 * (1 - x2 / 72))));
+  } else {
+    ch = std::cos(x);
+    sh = std::sin(x);
+  }
+  const double cp = 1 - 2 * sh * sh, sp = 2 * sh * ch;
   // lb <- Rot_k(-phi) lb
   if (k == 0) {
     const double y = cp * lb.y + sp * lb.z, z = -sp * lb.y + cp * lb.z;
@@ -33,7 +46,6 @@ inline void RotateAboutBodyAxis(int k, double h, const Vec3& inertia, Vec3& lb,
     lb.x = x;
     lb.y = y;
   }
-  const double ch = std::cos(0.5 * phi), sh = std::sin(0.5 * phi);
   const Eigen::Quaterniond dq(ch, k == 0 ? sh : 0.0, k == 1 ? sh : 0.0, k == 2 ? sh : 0.0);
   q = q * dq;
 }
@@ -141,6 +153,8 @@ void Engine::ComputeForces() {
   const bool want_stats = stats_requested;
   if (want_stats)
     for (auto& v : stats_acc) std::fill(v.begin(), v.end(), ContactAcc{});
+  records_valid = want_stats && records_requested;
+  records.assign(records_valid ? threads : 0, {});
   PairForces();
   WallForces();
   if (want_stats) {
@@ -150,6 +164,7 @@ void Engine::ComputeForces() {
   }
   stats_valid = want_stats;
   stats_requested = false;
+  records_requested = false;
   // Clumps collect the forces and torques of their spheres.
   const long nc = static_cast<long>(c.size());
 #pragma omp parallel for num_threads(threads) schedule(static)
