@@ -137,6 +137,8 @@ class Engine {
 
   // Statistics.
   bool stats_requested = false, stats_valid = false;
+  bool records_requested = false, records_valid = false;
+  std::vector<std::vector<ContactRecord>> records;  // [thread], when requested
   std::vector<int> group_index;  // group value -> dense index
   std::vector<int> group_values;
   std::vector<std::vector<ContactAcc>> stats_acc;  // [thread][type]

@@ -42,7 +42,8 @@ class PairLoop {
         i1_(e.thread_begin[tid + 1]),
         dt_(e.dt),
         tensile_(e.opt.allow_tensile_normal),
-        stats_(e.stats_requested ? &e.stats_acc[tid] : nullptr) {}
+        stats_(e.stats_requested ? &e.stats_acc[tid] : nullptr),
+        records_(e.records_valid ? &e.records[tid] : nullptr) {}
 
   // Computes the touching pairs (k[q], owner i[q]), q < m.
   void Run(const int* k, const int* i, int m) {
@@ -173,7 +174,18 @@ class PairLoop {
     dst[b].f -= cf.force;
     dst[b].t += cf.torque_j;
     ++contacts_;
-    if (stats_) (*stats_)[e_.PairType(kin_[a].group, kin_[b].group)].Add(cf, n, overlap);
+    if (stats_) {
+      (*stats_)[e_.PairType(kin_[a].group, kin_[b].group)].Add(cf, n, overlap);
+      if (records_) {
+        ContactRecord rec;
+        rec.group_a = kin_[a].group;
+        rec.group_b = kin_[b].group;
+        rec.normal_force = {cf.fn * n.x, cf.fn * n.y, cf.fn * n.z};
+        rec.tangential_force = {cf.ft.x, cf.ft.y, cf.ft.z};
+        rec.overlap = overlap;
+        records_->push_back(rec);
+      }
+    }
   }
 
   static void Put(V3<Pack>& p, int l, Vec3 v) {
@@ -196,6 +208,7 @@ class PairLoop {
   const double dt_;
   const bool tensile_;
   std::vector<ContactAcc>* stats_;
+  std::vector<ContactRecord>* records_;
   int contacts_ = 0;
   int lo_ = 1 << 30, hi_ = -1;
 };

@@ -138,7 +138,17 @@ void Simulation::Step() { engine_->Step(); }
 void Simulation::Run(long steps) {
   for (long k = 0; k < steps; ++k) engine_->Step();
 }
-void Simulation::RequestContactStats() { engine_->stats_requested = true; }
+void Simulation::RequestContactStats(bool with_records) {
+  engine_->stats_requested = true;
+  engine_->records_requested = with_records;
+}
+
+std::vector<ContactRecord> Simulation::ContactRecords() const {
+  std::vector<ContactRecord> all;
+  if (!engine_->records_valid) return all;
+  for (const auto& v : engine_->records) all.insert(all.end(), v.begin(), v.end());
+  return all;
+}
 StepStats Simulation::Stats() const { return engine_->Stats(); }
 double Simulation::time() const { return engine_->time; }
 long Simulation::step() const { return engine_->step; }

@@ -87,9 +87,12 @@ class Simulation {
   // --- running ---
   void Step();
   void Run(long steps);
-  // Requests contact statistics to be gathered during the next step.
-  void RequestContactStats();
+  // Requests contact statistics to be gathered during the next step; with_records also keeps
+  // every sphere-sphere contact of that step for ContactRecords().
+  void RequestContactStats(bool with_records = false);
   StepStats Stats() const;  // energies always; contacts if requested for the last step
+  // The sphere-sphere contacts of the last step if it was asked for records, else empty.
+  std::vector<ContactRecord> ContactRecords() const;
 
   // --- state ---
   double time() const;

@@ -55,6 +55,15 @@ struct PairTypeStats {
   double max_overlap = 0;     // m
 };
 
+// One sphere-sphere contact of a step for which records were requested (force on the sphere
+// of group_a from the one of group_b).
+struct ContactRecord {
+  int group_a = 0, group_b = 0;
+  Eigen::Vector3d normal_force = Eigen::Vector3d::Zero();      // N
+  Eigen::Vector3d tangential_force = Eigen::Vector3d::Zero();  // N
+  double overlap = 0;                                          // m
+};
+
 struct StepStats {
   double time = 0;
   long step = 0;
