@@ -277,7 +277,10 @@ TEST(RunnerTest, ShortRunWritesEveryOutput) {
   ASSERT_TRUE(b.ok()) << b.status().message();
   const std::string dir = ::testing::TempDir() + "/scene_runner_test";
   std::filesystem::remove_all(dir);
-  Result<RunSummary> r = RunScene(*s, &*b, {.out_dir = dir, .progress = nullptr});
+  RunnerOptions ro;
+  ro.out_dir = dir;
+  ro.progress = nullptr;
+  Result<RunSummary> r = RunScene(*s, &*b, ro);
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(r->stop_reason, "end_time");
   EXPECT_NEAR(r->simulated_time, 0.01, b->sim->time_step());
@@ -310,7 +313,10 @@ TEST(RunnerTest, SettleThenStopAtRest) {
   Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1});
   ASSERT_TRUE(b.ok()) << b.status().message();
   const std::string dir = ::testing::TempDir() + "/scene_runner_rest";
-  Result<RunSummary> r = RunScene(*s, &*b, {.out_dir = dir, .progress = nullptr});
+  RunnerOptions ro;
+  ro.out_dir = dir;
+  ro.progress = nullptr;
+  Result<RunSummary> r = RunScene(*s, &*b, ro);
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(r->settle_reason, "settled");
   EXPECT_GE(r->settle_time, 0.002);

@@ -150,6 +150,7 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
     for (long attempt = 0; attempt < req.max_attempts && !placed; ++attempt) {
       Eigen::Vector3d x;
       for (int i = 0; i < 3; ++i) x[i] = lo[i] + (hi[i] - lo[i]) * Uniform(rng);
+      x = req.origin + req.frame * x;
       const Eigen::Quaterniond q =
           req.random_orientation ? RandomRotation(rng) : Eigen::Quaterniond::Identity();
       if (!ClearOfBodies(x, r, req.min_gap)) continue;

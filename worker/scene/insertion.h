@@ -40,6 +40,9 @@ struct PlacementRequest {
   long count = 0;   // bodies (one shape) or 0 to use mass
   double mass = 0;  // kg
   Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // region, m
+  // Frame of the region: world = origin + frame * local, lo/hi local (a tilted box).
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond frame = Eigen::Quaterniond::Identity();
   uint64_t seed = 1;
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s
   double min_gap = 0;                                  // m

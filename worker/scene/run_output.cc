@@ -18,7 +18,7 @@ std::string Numbered(const char* stem, int index, const char* ext) {
 
 std::string PairName(int a, int b) {
   const auto g = [](int x) {
-    return x == PairTypeStats::kWallGroup ? std::string("wall") : "g" + std::to_string(x);
+    return x == PairTypeStats::kWallGroup ? std::string("wall") : std::string("g").append(std::to_string(x));
   };
   return g(a) + "_" + g(b);
 }
@@ -68,7 +68,8 @@ Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double pl
     return Status::IoError(path + ": cannot open for writing: " + std::strerror(errno));
   std::string header = "time_s,step";
   for (int g : out->groups_) {
-    header += ",ke_trans_g" + std::to_string(g) + "_J,ke_rot_g" + std::to_string(g) + "_J";
+    header.append(",ke_trans_g").append(std::to_string(g)).append("_J,ke_rot_g");
+    header.append(std::to_string(g)).append("_J");
   }
   for (size_t i = 0; i < out->groups_.size(); ++i) {
     for (size_t j = i; j < out->groups_.size(); ++j) {
@@ -174,6 +175,7 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
   std::fprintf(f, "  \"rayleigh_time_s\": %.17g,\n", s.rayleigh_time);
   std::fprintf(f, "  \"bodies\": %d,\n  \"spheres\": %d,\n", s.bodies, s.spheres);
   std::fprintf(f, "  \"snapshots\": %d,\n", s.snapshots);
+  std::fprintf(f, "  \"neighbor_builds\": %ld,\n", s.neighbor_builds);
   std::fprintf(f, "  \"final_kinetic_energy_J\": %.17g\n}\n", s.final_kinetic_energy);
   const bool failed = std::ferror(f) != 0;
   if (std::fclose(f) != 0 || failed) return Status::IoError(tmp + ": write failed");

@@ -86,13 +86,15 @@ Status Unstable(double t) {
 }
 
 // Runs the settle stage; returns "settled" or "max_time".
-Result<std::string> Settle(const Scene& scene, Simulation& sim, ProgressMeter& meter) {
+Result<std::string> Settle(const Scene& scene, Simulation& sim, ProgressMeter& meter,
+                           const RunnerOptions& options) {
   const SettleStage& s = scene.settle;
   RestDetector rest(s.kinetic_energy_per_body, s.sustain);
   const double dt = sim.time_step();
   while (sim.time() < s.max_time - 0.5 * dt) {
     sim.Step();
     if (sim.step() % kEnergyCheckEvery == 0) {
+      if (options.cancelled && options.cancelled()) return std::string("cancelled");
       bool bad = false;
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
       const bool at_rest = rest.Update(sim.time(), ke, &bad);
@@ -146,7 +148,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   }
 
   if (scene.settle.enabled) {
-    Result<std::string> reason = Settle(scene, sim, meter);
+    Result<std::string> reason = Settle(scene, sim, meter, options);
     if (!reason.ok()) return reason.status();
     summary.settle_reason = *reason;
     summary.settle_steps = sim.step();
@@ -184,6 +186,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       const StepStats st = sim.Stats();
       if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
       DEM_RETURN_IF_ERROR(out.WriteTimeseriesRow(t, st));
+      if (options.on_row) DEM_RETURN_IF_ERROR(options.on_row(t, sim, st));
       next_row = NextMultiple(t, o.timeseries_interval);
     }
     if (t >= next_snapshot - eps) {
@@ -193,6 +196,10 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     if (t >= next_checkpoint - eps) {
       DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
       next_checkpoint = NextMultiple(t, o.checkpoint_interval);
+    }
+    if (options.cancelled && sim.step() % kEnergyCheckEvery == 0 && options.cancelled()) {
+      reason = "cancelled";
+      break;
     }
     if (run.at_rest && sim.step() % kEnergyCheckEvery == 0) {
       bool bad = false;
@@ -212,6 +219,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   summary.simulated_time = t_end;
   summary.final_kinetic_energy = sim.Stats().kinetic_energy;
   summary.snapshots = out.snapshots();
+  summary.neighbor_builds = sim.neighbor_builds();
   summary.wall_time = Seconds(Clock::now() - start);
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
   if (options.progress != nullptr) {

@@ -16,6 +16,7 @@
 #define DEMSVC_WORKER_SCENE_RUNNER_H_
 
 #include <cstdio>
+#include <functional>
 #include <string>
 
 #include "worker/engine/status.h"
@@ -27,10 +28,15 @@ namespace dem::scene {
 struct RunnerOptions {
   std::string out_dir = "out";  // output directory
   FILE* progress = stderr;      // progress lines; nullptr = silent
+  // Called after each timeseries.csv row of the run stage with the run-stage time and that
+  // step's statistics (contacts included); a non-OK status ends the run with it.
+  std::function<Status(double t, const Simulation& sim, const StepStats& stats)> on_row;
+  // Polled every few steps of both stages; true ends the run with stop reason "cancelled".
+  std::function<bool()> cancelled;
 };
 
 struct RunSummary {
-  std::string stop_reason;    // "end_time", "at_rest" or "max_time"
+  std::string stop_reason;    // "end_time", "at_rest", "max_time" or "cancelled"
   std::string settle_reason;  // "settled", "max_time" or "" without a settle stage
   long steps = 0;             // all steps, settling included
   long settle_steps = 0;
@@ -42,6 +48,7 @@ struct RunSummary {
   int bodies = 0;
   int spheres = 0;
   int snapshots = 0;
+  long neighbor_builds = 0;   // neighbour-list rebuilds, both stages
   double final_kinetic_energy = 0;  // J
 };
 

@@ -62,8 +62,11 @@ struct InsertionBlock {
   std::vector<InsertionComponent> components;
   long count = 0;   // bodies to insert (one template); 0 when `mass` is used
   double mass = 0;  // kg to insert; 0 when `count` is used
-  Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // region, m
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero();  // region, m (in the frame below)
   Eigen::Vector3d hi = Eigen::Vector3d::Zero();
+  // The region's frame: world = origin + frame * local (identity: an axis-aligned box).
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  Eigen::Quaterniond frame = Eigen::Quaterniond::Identity();
   uint64_t seed = 1;
   Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // initial velocity, m/s
   double min_gap = 0;         // m, clearance kept between bounding spheres and to walls

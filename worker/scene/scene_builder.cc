@@ -87,6 +87,8 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids, Bu
     req.mass = b.mass;
     req.lo = b.lo;
     req.hi = b.hi;
+    req.origin = b.origin;
+    req.frame = b.frame;
     req.seed = b.seed;
     req.velocity = b.velocity;
     req.min_gap = b.min_gap;
