@@ -1,6 +1,18 @@
 cmake_minimum_required(VERSION 3.22)
 project(demsvc VERSION 0.1.0 LANGUAGES C CXX)
 
+# Version recorded in every result: git describe when built from a checkout.
+set(DEMSVC_VERSION_STRING "${PROJECT_VERSION}")
+find_package(Git QUIET)
+if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
+  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
+                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE DEMSVC_GIT
+                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(DEMSVC_GIT)
+    set(DEMSVC_VERSION_STRING "${PROJECT_VERSION}+${DEMSVC_GIT}")
+  endif()
+endif()
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)

@@ -14,4 +14,12 @@ if(SCENE_TEST_SOURCES AND TARGET dem_scene)
   gtest_discover_tests(scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
 
+# Deposit analysis and the flume scenario.
+file(GLOB ANALYSIS_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*_test.cc
+     ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*_test.cc)
+add_executable(flume_tests ${ANALYSIS_TEST_SOURCES})
+target_link_libraries(flume_tests PRIVATE dem_scenario GTest::gtest_main)
+target_compile_definitions(flume_tests PRIVATE DEMSVC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+gtest_discover_tests(flume_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+
 add_subdirectory(bench)

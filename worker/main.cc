@@ -2,11 +2,18 @@
 // write `int RunFoo(const std::vector<std::string>& args)` and a usage string, and add a row.
 //
 // Exit codes: 0 success, 1 runtime failure, 2 bad input (usage, scene file, options).
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
 #include <string>
 #include <vector>
 
+#include "worker/scenario/case_runner.h"
+#include "worker/scenario/case_spec.h"
+#include "worker/scenario/flume.h"
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
@@ -25,12 +32,16 @@ struct Command {
 };
 
 constexpr char kRunUsage[] =
-    "usage: dem-worker run SCENE.json --out DIR [--threads N]\n"
+    "usage: dem-worker run CASE.json|SCENE.json --out DIR [--threads N]\n"
     "\n"
-    "Runs the scene offline: settles it if it has a settle stage, then runs it to its end\n"
-    "time or until it is at rest, writing timeseries.csv, snapshots (snap_NNNNNN.vtp/.csv,\n"
-    "snapshots.pvd, walls), checkpoints and summary.json into DIR. Progress goes to stderr.\n"
-    "The scene format is described in docs/scene-format.md.\n"
+    "A case file runs the paper's flume, e.g.\n"
+    "  {\"slope_deg\": 45, \"stone_pct\": 30, \"preset\": \"tiny\", \"replicate\": 0}\n"
+    "and writes result.json (every deposit scalar), case_series.csv, outline.geojson and\n"
+    "force_pdf.csv beside the scene outputs (docs/flume.md; presets: dem-worker presets).\n"
+    "A scene file runs a generic scene (docs/scene-format.md): settles it if it has a settle\n"
+    "stage, then runs it to its end time or until it is at rest, writing timeseries.csv,\n"
+    "snapshots (snap_NNNNNN.vtp/.csv, snapshots.pvd, walls), checkpoints and summary.json\n"
+    "into DIR. Progress goes to stderr.\n"
     "\n"
     "options:\n"
     "  --out DIR      output directory (created if missing; required)\n"
@@ -41,9 +52,61 @@ constexpr char kRunUsage[] =
     "\n"
     "exit status: 0 done, 1 runtime failure, 2 bad input (usage or scene)\n";
 
+constexpr char kPresetsUsage[] =
+    "usage: dem-worker presets [--slope DEG] [--stone PCT]\n"
+    "\n"
+    "Lists the flume presets (paper, standard, quick, tiny): what each changes from the\n"
+    "paper's Table 1 and an upper bound of what a case costs (default slope 45, stone 30).\n";
+
+std::string HumanSeconds(double s) {
+  char buf[64];
+  if (s < 120) {
+    std::snprintf(buf, sizeof buf, "%.0f s", s);
+  } else if (s < 7200) {
+    std::snprintf(buf, sizeof buf, "%.0f min", s / 60);
+  } else if (s < 172800) {
+    std::snprintf(buf, sizeof buf, "%.1f h", s / 3600);
+  } else {
+    std::snprintf(buf, sizeof buf, "%.1f days", s / 86400);
+  }
+  return buf;
+}
+
 int UsageError(const std::string& message, const char* usage) {
   std::fprintf(stderr, "dem-worker: %s\n\n%s", message.c_str(), usage);
   return kExitBadInput;
+}
+
+// A flume case: {"slope_deg": .., "stone_pct": .., "preset": .., "replicate": ..}.
+int RunCaseFile(const std::string& path, const std::string& text, const std::string& out_dir,
+                int threads) {
+  dem::Result<dem::scenario::CaseSpec> spec = dem::scenario::ParseCase(text, path);
+  if (!spec.ok()) {
+    std::fprintf(stderr, "dem-worker: %s\n", spec.status().message().c_str());
+    return kExitBadInput;
+  }
+  dem::scenario::CaseRunOptions o;
+  o.out_dir = out_dir;
+  o.threads = std::max(0, threads);
+  dem::Result<dem::scenario::CaseResult> r = dem::scenario::RunCase(*spec, o);
+  if (!r.ok()) {
+    std::fprintf(stderr, "dem-worker: %s\n", r.status().message().c_str());
+    const auto code = r.status().code();
+    return code == dem::Status::Code::kInvalidArgument ? kExitBadInput : kExitFailure;
+  }
+  std::printf("stop_reason: %s\n", r->stop_reason.c_str());
+  for (const char* k : {"runout_m", "width_m", "max_thickness_m", "area_m2", "angle_pos_x_deg",
+                        "angle_neg_x_deg", "critical_distance_m", "deposited_mass_kg",
+                        "divergence_time_s"}) {
+    const double v = r->scalars.at(k);
+    if (std::isfinite(v)) {
+      std::printf("%-22s %.4g\n", k, v);
+    } else {
+      std::printf("%-22s -\n", k);
+    }
+  }
+  std::printf("results in %s/result.json\n", out_dir.c_str());
+  return kExitOk;
 }
 
 int RunCommand(const std::vector<std::string>& args) {
@@ -84,6 +147,15 @@ int RunCommand(const std::vector<std::string>& args) {
   if (scene_path.empty()) return UsageError("missing SCENE.json", kRunUsage);
   if (out_dir.empty()) return UsageError("missing --out DIR", kRunUsage);
 
+  std::ifstream in(scene_path, std::ios::binary);
+  if (!in) {
+    std::fprintf(stderr, "dem-worker: %s: cannot open the file\n", scene_path.c_str());
+    return kExitBadInput;
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (dem::scenario::LooksLikeCase(text.str())) return RunCaseFile(scene_path, text.str(), out_dir, threads);
+
   dem::Result<dem::scene::Scene> scene = dem::scene::LoadScene(scene_path);
   if (!scene.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", scene.status().message().c_str());
@@ -95,8 +167,10 @@ int RunCommand(const std::vector<std::string>& args) {
     std::fprintf(stderr, "dem-worker: %s\n", built.status().message().c_str());
     return built.status().code() == dem::Status::Code::kInternal ? kExitFailure : kExitBadInput;
   }
-  dem::Result<dem::scene::RunSummary> summary =
-      dem::scene::RunScene(*scene, &*built, {.out_dir = out_dir, .progress = stderr});
+  dem::scene::RunnerOptions ro;
+  ro.out_dir = out_dir;
+  ro.progress = stderr;
+  dem::Result<dem::scene::RunSummary> summary = dem::scene::RunScene(*scene, &*built, ro);
   if (!summary.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", summary.status().message().c_str());
     return kExitFailure;
@@ -104,8 +178,44 @@ int RunCommand(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+int PresetsCommand(const std::vector<std::string>& args) {
+  dem::scenario::CaseSpec c;
+  for (size_t i = 0; i < args.size(); ++i) {
+    const std::string& a = args[i];
+    if (a == "-h" || a == "--help") {
+      std::fputs(kPresetsUsage, stdout);
+      return kExitOk;
+    }
+    double* target = a == "--slope" ? &c.slope_deg : a == "--stone" ? &c.stone_pct : nullptr;
+    if (target == nullptr) return UsageError("unknown option '" + a + "'", kPresetsUsage);
+    if (i + 1 >= args.size()) return UsageError(a + " needs a number", kPresetsUsage);
+    char* end = nullptr;
+    *target = std::strtod(args[++i].c_str(), &end);
+    if (*end != '\0') return UsageError(a + " needs a number, got '" + args[i] + "'", kPresetsUsage);
+  }
+  for (const dem::scenario::Preset& p : dem::scenario::Presets()) {
+    c.preset = p.name;
+    std::printf("%s: %s\n", p.name.c_str(), p.summary.c_str());
+    for (const std::string& line : dem::scenario::DescribeChanges(p.params))
+      std::printf("    %s\n", line.c_str());
+    dem::Result<dem::scenario::CostEstimate> e = dem::scenario::EstimateCost(c, p.params);
+    if (!e.ok()) {
+      std::fprintf(stderr, "dem-worker: %s\n", e.status().message().c_str());
+      return kExitBadInput;
+    }
+    std::printf("    cost at slope %g, stone %g %%: %ld spheres, dt %.3g s, at most %ld steps = "
+                "%.3g sphere-steps, about %s per thread at most\n",
+                c.slope_deg, c.stone_pct, e->spheres, e->time_step, e->steps, e->sphere_steps,
+                HumanSeconds(e->seconds_per_thread).c_str());
+  }
+  return kExitOk;
+}
+
 const Command kCommands[] = {
-    {"run", "run a scene file offline and write its outputs", kRunUsage, RunCommand},
+    {"run", "run a flume case or a scene file offline and write its outputs", kRunUsage,
+     RunCommand},
+    {"presets", "list the flume presets, what they change and what a case costs",
+     kPresetsUsage, PresetsCommand},
 };
 
 void PrintMainUsage(FILE* f) {

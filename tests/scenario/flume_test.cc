@@ -1,0 +1,205 @@
+// The flume scenario: presets, case files, particle shapes, the built scene, and a tiny case
+// end to end at two slopes against the paper's Table 4 direction.
+#include "worker/scenario/flume.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "worker/scenario/case_runner.h"
+#include "worker/scenario/case_spec.h"
+#include "worker/scenario/flume_params.h"
+
+namespace dem::scenario {
+namespace {
+
+TEST(PresetsTest, FourPresetsInOrderAndStandardChangesOnlyG) {
+  const auto& p = Presets();
+  ASSERT_EQ(p.size(), 4u);
+  EXPECT_EQ(p[0].name, "paper");
+  EXPECT_EQ(p[1].name, "standard");
+  EXPECT_EQ(p[2].name, "quick");
+  EXPECT_EQ(p[3].name, "tiny");
+  EXPECT_TRUE(DescribeChanges(p[0].params).empty());
+  const auto std_changes = DescribeChanges(p[1].params);
+  ASSERT_EQ(std_changes.size(), 1u);
+  EXPECT_NE(std_changes[0].find("shear_modulus_pa"), std::string::npos);
+  for (const Preset& preset : p) EXPECT_TRUE(preset.params.Validate().ok()) << preset.name;
+}
+
+TEST(PresetsTest, OverrideByNameAndUnknownNameIsNamed) {
+  FlumeParams f;
+  ASSERT_TRUE(ApplyOverride(&f, "total_mass_kg", 12).ok());
+  EXPECT_EQ(f.total_mass_kg, 12);
+  const Status s = ApplyOverride(&f, "total_mass", 12);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("total_mass"), std::string::npos);
+  f.poisson_ratio = 0.7;
+  const Status v = f.Validate();
+  EXPECT_NE(v.message().find("poisson_ratio"), std::string::npos);
+  EXPECT_NE(v.message().find("[0, 0.5)"), std::string::npos);
+}
+
+TEST(CaseSpecTest, ParsesTheApiFields) {
+  Result<CaseSpec> c = ParseCase(
+      R"({"slope_deg": 45, "stone_pct": 30, "preset": "tiny", "replicate": 2,
+          "overrides": {"shear_modulus_pa": 2e7}})",
+      "case.json");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->slope_deg, 45);
+  EXPECT_EQ(c->stone_pct, 30);
+  EXPECT_EQ(c->preset, "tiny");
+  EXPECT_EQ(c->replicate, 2);
+  EXPECT_EQ(c->PackingSeed(), 3u);
+  Result<FlumeParams> p = c->Params();
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ(p->shear_modulus_pa, 2e7);
+  EXPECT_EQ(p->total_mass_kg, FindPreset("tiny")->params.total_mass_kg);
+}
+
+TEST(CaseSpecTest, ErrorsNameTheFieldAndRange) {
+  const auto message = [](const char* text) {
+    Result<CaseSpec> c = ParseCase(text, "case.json");
+    return c.ok() ? std::string("ok") : c.status().message();
+  };
+  EXPECT_NE(message(R"({"slope_deg": 95, "stone_pct": 30})").find("slope_deg"), std::string::npos);
+  EXPECT_NE(message(R"({"slope_deg": 95, "stone_pct": 30})").find("(0, 90)"), std::string::npos);
+  EXPECT_NE(message(R"({"slope_deg": 45, "stone_pct": -1})").find("stone_pct"), std::string::npos);
+  EXPECT_NE(message(R"({"slope_deg": 45, "stone_pct": 30, "preset": "fast"})").find("quick"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"slope_deg": 45, "stone_pct": 30, "slope": 3})").find("slope"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"slope_deg": 45, "stone_pct": 30, "overrides": {"density": 1}})")
+                .find("density"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"slope_deg": 45, "stone_pct": 30, "overrides": {"restitution": 2}})")
+                .find("restitution"),
+            std::string::npos);
+  EXPECT_NE(message(R"({"stone_pct": 30})").find("slope_deg"), std::string::npos);
+  EXPECT_TRUE(LooksLikeCase(R"({"slope_deg": 45, "stone_pct": 30})"));
+  EXPECT_FALSE(LooksLikeCase(R"({"materials": []})"));
+}
+
+TEST(FlumeTest, CoarseFineVolumeRatioIs46Point9) {
+  Result<ParticleShapes> s = MakeParticleShapes(FlumeParams{});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_NEAR(s->ratio(), 46.9, 0.02 * 46.9);  // the issue's tolerance
+  EXPECT_NEAR(s->ratio(), 46.9, 1e-3);         // what the solver achieves
+  EXPECT_EQ(s->fine.spheres.size(), 4u);
+  EXPECT_EQ(s->coarse.spheres.size(), 4u);
+  EXPECT_DOUBLE_EQ(s->fine.spheres[0].radius, 0.002);
+  EXPECT_DOUBLE_EQ(s->coarse.spheres[0].radius, 0.007);
+  // The union of a fine clump is less than four spheres (they overlap) and more than one.
+  const double v1 = 4.0 / 3.0 * M_PI * 0.002 * 0.002 * 0.002;
+  EXPECT_GT(s->fine_volume, v1);
+  EXPECT_LT(s->fine_volume, 4 * v1);
+}
+
+TEST(FlumeTest, UnreachableRatioIsNamed) {
+  FlumeParams p;
+  p.volume_ratio = 500;
+  Result<ParticleShapes> s = MakeParticleShapes(p);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("volume_ratio"), std::string::npos);
+}
+
+TEST(FlumeTest, SceneHasTheGeometryOfTheDesign) {
+  CaseSpec c;
+  c.slope_deg = 30;
+  c.stone_pct = 50;
+  const FlumeParams p = FindPreset("quick")->params;
+  Result<FlumeScene> fs = BuildFlumeScene(c, p);
+  ASSERT_TRUE(fs.ok()) << fs.status().message();
+  const scene::Scene& s = fs->scene;
+  const scene::WallSpec* floor = nullptr;
+  const scene::WallSpec* gate = nullptr;
+  const scene::WallSpec* plate = nullptr;
+  for (const auto& w : s.walls) {
+    if (w.name == "chute_floor") floor = &w;
+    if (w.name == "gate") gate = &w;
+    if (w.name == "base_plate") plate = &w;
+  }
+  ASSERT_TRUE(floor && gate && plate);
+  // The chute floor ends at the toe (origin) and rises at the slope.
+  const Vec3 end{floor->center.x + floor->half_u.x, floor->center.y + floor->half_u.y,
+                 floor->center.z + floor->half_u.z};
+  EXPECT_NEAR(end.y, 0, 1e-12);
+  EXPECT_NEAR(end.z, 0, 1e-12);
+  EXPECT_NEAR(2 * Norm(floor->half_u), p.chute_length_m, 1e-12);
+  EXPECT_NEAR(std::atan2(-floor->half_u.z, floor->half_u.y) * 180 / M_PI, 30, 1e-9);
+  EXPECT_EQ(gate->motion.remove_at, 0.0);
+  EXPECT_NEAR(plate->center.y, 0.5 * p.plate_length_m, 1e-12);
+  EXPECT_NEAR(2 * Norm(plate->half_v), p.plate_width_m, 1e-12);
+  // Half the mass each way, to within half a body of each kind.
+  const double mf = fs->shapes.fine_volume * p.density_kg_m3;
+  const double mc = fs->shapes.coarse_volume * p.density_kg_m3;
+  EXPECT_NEAR(fs->coarse_mass, 15.0, 0.5 * mc);
+  EXPECT_NEAR(fs->fine_mass, 15.0, 0.5 * mf);
+}
+
+TEST(FlumeTest, CostEstimateOfQuickFitsTheBudget) {
+  CaseSpec c;  // slope 45, stone 30
+  c.preset = "quick";
+  Result<CostEstimate> e = EstimateCost(c, FindPreset("quick")->params);
+  ASSERT_TRUE(e.ok());
+  EXPECT_GT(e->spheres, 1000);
+  EXPECT_GT(e->time_step, 1e-5);
+}
+
+// The tiny preset at 30 and 65 degrees: the steeper chute sends the material further and
+// leaves a thinner deposit (the paper's Table 4: runout up, maximum thickness down). Without
+// stones: in tiny, 8 coarse clumps 0.12 m across would set the maximum thickness alone.
+// The two cases run side by side, one thread each.
+TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
+  const std::string root = testing::TempDir() + "/flume_case_test";
+  std::filesystem::remove_all(root);
+  double runout[2], thickness[2];
+  const double slopes[2] = {30, 65};
+  Result<CaseResult> results[2] = {Status::Internal("not run"), Status::Internal("not run")};
+  std::string dirs[2];
+  std::vector<std::thread> workers;
+  for (int k = 0; k < 2; ++k) {
+    dirs[k] = root + "/s" + std::to_string(k);
+    workers.emplace_back([&, k] {
+      CaseSpec c;
+      c.slope_deg = slopes[k];
+      c.stone_pct = 0;
+      c.preset = "tiny";
+      CaseRunOptions o;
+      o.out_dir = dirs[k];
+      o.progress = nullptr;
+      o.threads = 1;
+      results[k] = RunCase(c, o);
+    });
+  }
+  for (std::thread& t : workers) t.join();
+  for (int k = 0; k < 2; ++k) {
+    CaseRunOptions o;
+    o.out_dir = dirs[k];
+    Result<CaseResult>& r = results[k];
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_FALSE(r->deposit.empty);
+    runout[k] = r->scalars.at("runout_m");
+    thickness[k] = r->scalars.at("max_thickness_m");
+    EXPECT_GT(r->scalars.at("deposited_mass_kg"), 0.5 * 30.0);
+    for (const char* f : {"result.json", "case_series.csv", "outline.geojson", "force_pdf.csv"})
+      EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/" + f)) << f;
+    std::ifstream in(o.out_dir + "/result.json");
+    std::stringstream text;
+    text << in.rdbuf();
+    for (const char* key : {"\"runout_m\"", "\"width_m\"", "\"max_thickness_m\"", "\"area_m2\"",
+                            "\"angle_pos_x_deg\"", "\"angle_neg_x_deg\"",
+                            "\"critical_distance_m\"", "\"deposited_mass_kg\"",
+                            "\"stop_reason\""})
+      EXPECT_NE(text.str().find(key), std::string::npos) << key;
+  }
+  EXPECT_GT(runout[1], runout[0]);
+  EXPECT_LT(thickness[1], thickness[0]);
+}
+
+}  // namespace
+}  // namespace dem::scenario

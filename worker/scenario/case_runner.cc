@@ -1,0 +1,103 @@
+#include "worker/scenario/case_runner.h"
+
+#include <cmath>
+#include <filesystem>
+
+#include "worker/analysis/force_pdf.h"
+#include "worker/scenario/flume.h"
+#include "worker/scenario/result_files.h"
+#include "worker/scene/runner.h"
+#include "worker/scene/scene_builder.h"
+
+namespace dem::scenario {
+
+analysis::DepositOptions FlumeDepositOptions(const FlumeParams& p) {
+  analysis::DepositOptions o;
+  o.toe_y = 0;
+  o.plate_z = 0;
+  o.plate_x = 0;
+  o.plate_length = p.plate_length_m;
+  o.plate_width = p.plate_width_m;
+  // Cells of about one fine clump (its bounding diameter is 2.2 base radii): fine enough for
+  // the outline, coarse enough that a sparse single layer still reads as connected.
+  o.cell_size = std::max(0.005, 1.25 * p.fine_diameter_m);
+  o.density = p.density_kg_m3;
+  o.fine_group = kFineGroup;
+  o.coarse_group = kCoarseGroup;
+  return o;
+}
+
+Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) {
+  Result<FlumeParams> params = spec.Params();
+  if (!params.ok()) return params.status();
+  const FlumeParams& p = *params;
+  Result<FlumeScene> fs = BuildFlumeScene(spec, p);
+  if (!fs.ok()) return fs.status();
+  if (options.progress != nullptr) {
+    std::fprintf(options.progress, "case: slope %g deg, stone %g %%, replicate %d (seed %llu), preset %s\n",
+                 spec.slope_deg, spec.stone_pct, spec.replicate,
+                 static_cast<unsigned long long>(spec.PackingSeed()), spec.preset.c_str());
+    for (const std::string& line : DescribeChanges(p))
+      std::fprintf(options.progress, "  differs from Table 1: %s\n", line.c_str());
+    std::fprintf(options.progress,
+                 "  particles: %ld fine + %ld coarse clumps (coarse/fine volume %.2f)\n",
+                 fs->fine_bodies, fs->coarse_bodies, fs->shapes.ratio());
+  }
+  std::error_code ec;
+  std::filesystem::create_directories(options.out_dir, ec);
+  if (ec) return Status::IoError(options.out_dir + ": cannot create: " + ec.message());
+
+  Result<scene::BuiltScene> built =
+      scene::BuildSimulation(fs->scene, {.threads = options.threads > 0 ? options.threads : -1});
+  if (!built.ok()) return built.status();
+
+  const analysis::DepositOptions dep = FlumeDepositOptions(p);
+  CaseResult result;
+  scene::RunnerOptions ro;
+  ro.out_dir = options.out_dir;
+  ro.progress = options.progress;
+  ro.cancelled = options.cancelled;
+  ro.on_row = [&](double t, const Simulation& sim, const StepStats& st) -> Status {
+    Snapshot snap = sim.TakeSnapshot();
+    analysis::Arrival a =
+        analysis::MassArrived(snap, dep.toe_y, dep.plate_z, kFineGroup, kCoarseGroup);
+    a.time = t;
+    analysis::CaseSample s = analysis::SampleFromStats(st, a, kFineGroup, kCoarseGroup);
+    s.time = t;
+    result.series.push_back(s);
+    if (options.on_sample) options.on_sample(s);
+    return Status::Ok();
+  };
+  Result<scene::RunSummary> summary = scene::RunScene(fs->scene, &*built, ro);
+  if (!summary.ok()) return summary.status();
+  result.stop_reason = summary->stop_reason;
+  result.settle_reason = summary->settle_reason;
+
+  Simulation& sim = *built->sim;
+  Snapshot final_snap = sim.TakeSnapshot();
+  result.deposit = analysis::AnalyzeDeposit(final_snap, dep);
+  std::vector<analysis::Arrival> arrivals;
+  for (const analysis::CaseSample& s : result.series) arrivals.push_back(s.arrived);
+  // The paper's 0.5 kg at 30 kg, scaled with the total mass.
+  const double threshold = 0.5 * p.total_mass_kg / 30.0;
+  result.divergence_time = analysis::DivergenceTime(arrivals, threshold);
+
+  // Normal-force PDFs at the end of the run: one more step with per-contact records.
+  sim.RequestContactStats(/*with_records=*/true);
+  sim.Step();
+  const std::vector<ContactRecord> records = sim.ContactRecords();
+
+  CaseFiles files;
+  files.spec = &spec;
+  files.params = &p;
+  files.flume = &*fs;
+  files.summary = &*summary;
+  files.result = &result;
+  files.deposit_options = &dep;
+  files.records = &records;
+  files.divergence_threshold = threshold;
+  DEM_RETURN_IF_ERROR(WriteCaseFiles(files, options.out_dir));
+  return result;
+}
+
+}  // namespace dem::scenario

@@ -1,0 +1,54 @@
+// RunCase: one flume case end to end: build the flume, insert and settle the fill, open the
+// gate, run until at rest or the time cap, analyse the deposit, write the results.
+//
+// Files in `out_dir` beside the scene runner's (timeseries.csv, snapshots, summary.json):
+//   result.json        the case, its parameters, every scalar of the analysis (snake_case with
+//                      the SI unit as suffix), bands, fits and the definitions used
+//   case_series.csv    time_s, mass arrived (fine, coarse), mean kinetic energy per particle
+//                      (fine, coarse; translational, rotational), mean contact force components
+//                      and overlap per pair type (ff, cc, fc)
+//   outline.geojson    the main deposit's outline, metres from the toe line's centre
+//   force_pdf.csv      PDFs of |Fn| components per pair type at the end of the run
+#ifndef DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_
+#define DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_
+
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "worker/analysis/deposit.h"
+#include "worker/analysis/time_series.h"
+#include "worker/engine/status.h"
+#include "worker/scenario/case_spec.h"
+
+namespace dem::scenario {
+
+struct CaseRunOptions {
+  std::string out_dir = "out";
+  int threads = 0;             // 0 = the engine's automatic count
+  FILE* progress = stderr;     // progress lines; nullptr = silent
+  // Called after each time-series sample (about every sample_interval_s of simulated time).
+  std::function<void(const analysis::CaseSample&)> on_sample;
+  std::function<bool()> cancelled;  // polled; true stops the run ("cancelled")
+};
+
+struct CaseResult {
+  std::string stop_reason;    // "at_rest", "max_time" or "cancelled"
+  std::string settle_reason;  // "settled" or "max_time"
+  analysis::DepositResult deposit;
+  double divergence_time = 0;  // s, NaN if never
+  std::vector<analysis::CaseSample> series;
+  // Every scalar of result.json under its name (runout_m, width_m, ...).
+  std::map<std::string, double> scalars;
+};
+
+Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options);
+
+// The deposit's analysis options for a flume of these parameters.
+analysis::DepositOptions FlumeDepositOptions(const FlumeParams& p);
+
+}  // namespace dem::scenario
+
+#endif  // DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_

@@ -1,0 +1,188 @@
+#include "worker/scenario/flume_params.h"
+
+#include <cmath>
+#include <sstream>
+
+namespace dem::scenario {
+namespace {
+
+// The fields in declaration order, by name: the one table that ParamList, ApplyOverride and
+// DescribeChanges share.
+struct Field {
+  const char* name;
+  double FlumeParams::*member;
+};
+constexpr Field kFields[] = {
+    {"fine_diameter_m", &FlumeParams::fine_diameter_m},
+    {"coarse_diameter_m", &FlumeParams::coarse_diameter_m},
+    {"density_kg_m3", &FlumeParams::density_kg_m3},
+    {"shear_modulus_pa", &FlumeParams::shear_modulus_pa},
+    {"poisson_ratio", &FlumeParams::poisson_ratio},
+    {"restitution", &FlumeParams::restitution},
+    {"friction_particle", &FlumeParams::friction_particle},
+    {"friction_wall", &FlumeParams::friction_wall},
+    {"rolling_friction", &FlumeParams::rolling_friction},
+    {"total_mass_kg", &FlumeParams::total_mass_kg},
+    {"chute_length_m", &FlumeParams::chute_length_m},
+    {"chute_width_m", &FlumeParams::chute_width_m},
+    {"chute_wall_height_m", &FlumeParams::chute_wall_height_m},
+    {"plate_length_m", &FlumeParams::plate_length_m},
+    {"plate_width_m", &FlumeParams::plate_width_m},
+    {"box_length_m", &FlumeParams::box_length_m},
+    {"box_height_m", &FlumeParams::box_height_m},
+    {"volume_ratio", &FlumeParams::volume_ratio},
+    {"rayleigh_fraction", &FlumeParams::rayleigh_fraction},
+    {"fill_length_factor", &FlumeParams::fill_length_factor},
+    {"settle_max_time_s", &FlumeParams::settle_max_time_s},
+    {"rest_speed_m_s", &FlumeParams::rest_speed_m_s},
+    {"rest_sustain_s", &FlumeParams::rest_sustain_s},
+    {"min_run_time_s", &FlumeParams::min_run_time_s},
+    {"max_run_time_s", &FlumeParams::max_run_time_s},
+    {"sample_interval_s", &FlumeParams::sample_interval_s},
+    {"snapshot_interval_s", &FlumeParams::snapshot_interval_s},
+};
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+Status Range(const char* name, double v, double lo, double hi, bool lo_open, bool hi_open) {
+  const bool ok = std::isfinite(v) && (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
+  if (ok) return Status::Ok();
+  return Status::InvalidArgument(std::string(name) + " must be in " + (lo_open ? "(" : "[") +
+                                 Num(lo) + ", " + Num(hi) + (hi_open ? ")" : "]") + ", got " +
+                                 Num(v));
+}
+
+std::vector<Preset> MakePresets() {
+  std::vector<Preset> v;
+  FlumeParams paper;
+  v.push_back({"paper", "Table 1 exactly (G = 1 GPa; the engine's stable step, not the paper's)",
+               paper});
+  FlumeParams standard = paper;
+  standard.shear_modulus_pa = 1.0e7;
+  v.push_back({"standard",
+               "Table 1 with G = 10 MPa (time step 10x larger; overlaps about 20x larger, still "
+               "under 1 % of a radius in a 30 kg pile)",
+               standard});
+  FlumeParams quick = standard;
+  quick.fine_diameter_m *= 3;
+  quick.coarse_diameter_m *= 3;
+  quick.max_run_time_s = 6.0;
+  v.push_back({"quick",
+               "standard with both base-sphere diameters x3 (12 and 42 mm): 27x fewer particles "
+               "and a 3x larger step, about 80x cheaper; the run is capped at 6 s",
+               quick});
+  // Not less mass: 3 kg spreads as a single layer of grains, whose runout is set by grains
+  // bouncing off the plate and falls with slope, unlike a flow of 30 kg.
+  FlumeParams tiny = standard;
+  tiny.fine_diameter_m *= 5;
+  tiny.coarse_diameter_m *= 5;
+  tiny.max_run_time_s = 4.0;
+  tiny.snapshot_interval_s = 0;
+  v.push_back({"tiny",
+               "standard with both base-sphere diameters x5 (20 and 70 mm: about 900 clumps), "
+               "the run capped at 4 s, first and last snapshots only: for tests",
+               tiny});
+  return v;
+}
+
+}  // namespace
+
+Status FlumeParams::Validate() const {
+  struct Check {
+    const char* name;
+    double v, lo, hi;
+    bool lo_open, hi_open;
+  };
+  const Check checks[] = {
+      {"fine_diameter_m", fine_diameter_m, 0, 1, true, false},
+      {"coarse_diameter_m", coarse_diameter_m, 0, 1, true, false},
+      {"density_kg_m3", density_kg_m3, 0, 1e5, true, false},
+      {"shear_modulus_pa", shear_modulus_pa, 0, 1e12, true, false},
+      {"poisson_ratio", poisson_ratio, 0, 0.5, false, true},
+      {"restitution", restitution, 0, 1, true, false},
+      {"friction_particle", friction_particle, 0, 10, false, false},
+      {"friction_wall", friction_wall, 0, 10, false, false},
+      {"rolling_friction", rolling_friction, 0, 1, false, false},
+      {"total_mass_kg", total_mass_kg, 0, 1e4, true, false},
+      {"chute_length_m", chute_length_m, 0, 100, true, false},
+      {"chute_width_m", chute_width_m, 0, 100, true, false},
+      {"chute_wall_height_m", chute_wall_height_m, 0, 100, true, false},
+      {"plate_length_m", plate_length_m, 0, 1000, true, false},
+      {"plate_width_m", plate_width_m, 0, 1000, true, false},
+      {"box_length_m", box_length_m, 0, 100, true, false},
+      {"box_height_m", box_height_m, 0, 100, true, false},
+      {"volume_ratio", volume_ratio, 1, 1e6, false, false},
+      {"rayleigh_fraction", rayleigh_fraction, 0, 1, true, false},
+      {"fill_length_factor", fill_length_factor, 1, 100, false, false},
+      {"settle_max_time_s", settle_max_time_s, 0, 1e4, true, false},
+      {"rest_speed_m_s", rest_speed_m_s, 0, 100, true, false},
+      {"rest_sustain_s", rest_sustain_s, 0, 1e4, false, false},
+      {"min_run_time_s", min_run_time_s, 0, 1e5, false, false},
+      {"max_run_time_s", max_run_time_s, 0, 1e5, true, false},
+      {"sample_interval_s", sample_interval_s, 0, 1e4, true, false},
+      {"snapshot_interval_s", snapshot_interval_s, 0, 1e4, false, false},
+  };
+  for (const Check& c : checks) DEM_RETURN_IF_ERROR(Range(c.name, c.v, c.lo, c.hi, c.lo_open, c.hi_open));
+  if (coarse_diameter_m < fine_diameter_m)
+    return Status::InvalidArgument("coarse_diameter_m (" + Num(coarse_diameter_m) +
+                                   ") must not be below fine_diameter_m (" +
+                                   Num(fine_diameter_m) + ")");
+  if (min_run_time_s > max_run_time_s)
+    return Status::InvalidArgument("min_run_time_s (" + Num(min_run_time_s) +
+                                   ") must not exceed max_run_time_s (" + Num(max_run_time_s) + ")");
+  if (box_length_m >= chute_length_m)
+    return Status::InvalidArgument("box_length_m (" + Num(box_length_m) +
+                                   ") must be shorter than chute_length_m (" +
+                                   Num(chute_length_m) + ")");
+  if (box_height_m > chute_wall_height_m)
+    return Status::InvalidArgument("box_height_m (" + Num(box_height_m) +
+                                   ") must not exceed chute_wall_height_m (" +
+                                   Num(chute_wall_height_m) + ")");
+  return Status::Ok();
+}
+
+const std::vector<Preset>& Presets() {
+  static const std::vector<Preset> presets = MakePresets();
+  return presets;
+}
+
+const Preset* FindPreset(std::string_view name) {
+  for (const Preset& p : Presets())
+    if (p.name == name) return &p;
+  return nullptr;
+}
+
+std::vector<std::pair<std::string, double>> ParamList(const FlumeParams& p) {
+  std::vector<std::pair<std::string, double>> v;
+  for (const Field& f : kFields) v.emplace_back(f.name, p.*f.member);
+  return v;
+}
+
+Status ApplyOverride(FlumeParams* p, std::string_view name, double value) {
+  for (const Field& f : kFields) {
+    if (name == f.name) {
+      p->*f.member = value;
+      return Status::Ok();
+    }
+  }
+  std::string known;
+  for (const Field& f : kFields) known += std::string(known.empty() ? "" : ", ") + f.name;
+  return Status::InvalidArgument("unknown parameter \"" + std::string(name) + "\" (known: " +
+                                 known + ")");
+}
+
+std::vector<std::string> DescribeChanges(const FlumeParams& p) {
+  const FlumeParams table1;
+  std::vector<std::string> out;
+  for (const Field& f : kFields)
+    if (p.*f.member != table1.*f.member)
+      out.push_back(std::string(f.name) + ": " + Num(p.*f.member) + " (Table 1 / default: " +
+                    Num(table1.*f.member) + ")");
+  return out;
+}
+
+}  // namespace dem::scenario

@@ -1,0 +1,80 @@
+// FlumeParams: every number of the paper's flume experiment (Table 1) and of how a case is run,
+// with SI units, and the named presets (paper, standard, quick, tiny).
+//
+// Each field has a snake_case name with its unit as suffix (the same names in case files, the
+// API and result.json); ApplyOverride sets one by that name. Validate() names the bad field.
+#ifndef DEMSVC_WORKER_SCENARIO_FLUME_PARAMS_H_
+#define DEMSVC_WORKER_SCENARIO_FLUME_PARAMS_H_
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "worker/engine/status.h"
+
+namespace dem::scenario {
+
+struct FlumeParams {
+  // --- Table 1 ---
+  double fine_diameter_m = 0.004;       // fine base sphere diameter
+  double coarse_diameter_m = 0.014;     // coarse base sphere diameter
+  double density_kg_m3 = 2100;          // particle density
+  double shear_modulus_pa = 1.0e9;      // G (particles and walls)
+  double poisson_ratio = 0.26;
+  double restitution = 0.40;            // e, all pairs
+  double friction_particle = 0.42;      // mu_pp
+  double friction_wall = 0.44;          // mu_ps, particle-chute and particle-base plate
+  double rolling_friction = 0.05;       // mu_pr (EDEM's CDT rolling model)
+  double total_mass_kg = 30;            // M, coarse + fine
+  double chute_length_m = 1.8;
+  double chute_width_m = 0.35;          // also the box's width
+  double chute_wall_height_m = 0.3;
+  double plate_length_m = 3.0;          // along the flow, from the toe line
+  double plate_width_m = 2.0;
+  double box_length_m = 0.4;            // along the chute, from its top end to the gate
+  double box_height_m = 0.2;            // normal to the chute floor (the box's lid)
+  double volume_ratio = 46.9;           // coarse / fine particle volume
+
+  // --- how the case is run ---
+  // Time step as a fraction of the Rayleigh time of the fine base sphere (0.2 = the engine's
+  // default). The paper's dt (6.26616e-5 s) is not stable at G = 1 GPa; see DESIGN §3.
+  double rayleigh_fraction = 0.2;
+  // The fill is inserted without overlaps into the box lengthened upslope by this factor (a
+  // random loose insertion cannot hold the whole mass in the box itself) and slides down
+  // against the gate while it settles; the lid keeps it under box_height_m.
+  double fill_length_factor = 3.0;
+  double settle_max_time_s = 3.0;       // settling ends at rest or here
+  double rest_speed_m_s = 0.01;         // at rest: RMS body speed below this ...
+  double rest_sustain_s = 0.1;          // ... for this long
+  double min_run_time_s = 0.5;          // the run never ends at rest before this (s after the gate)
+  double max_run_time_s = 10.0;         // the run ends here if not at rest
+  double sample_interval_s = 0.01;      // time-series rows
+  double snapshot_interval_s = 0.1;     // particle snapshots (VTK); 0 = first and last only
+
+  Status Validate() const;
+};
+
+// A named set of changes to Table 1.
+struct Preset {
+  std::string name;
+  std::string summary;  // one line: what it changes and why
+  FlumeParams params;
+};
+
+// Presets in order: paper, standard, quick, tiny.
+const std::vector<Preset>& Presets();
+// nullptr if there is no preset of that name.
+const Preset* FindPreset(std::string_view name);
+
+// The (name, value) pairs of every field, in declaration order.
+std::vector<std::pair<std::string, double>> ParamList(const FlumeParams& p);
+// Sets a field by name; InvalidArgument naming it if unknown.
+Status ApplyOverride(FlumeParams* p, std::string_view name, double value);
+
+// Lines saying where `p` differs from Table 1 (the paper preset), e.g.
+// "shear_modulus_pa: 1e+07 (Table 1: 1e+09)".
+std::vector<std::string> DescribeChanges(const FlumeParams& p);
+
+}  // namespace dem::scenario
+
+#endif  // DEMSVC_WORKER_SCENARIO_FLUME_PARAMS_H_
