@@ -14,6 +14,7 @@
 #include "worker/scenario/case_runner.h"
 #include "worker/scenario/case_spec.h"
 #include "worker/scenario/flume.h"
+#include "worker/scenario/sweep_report.h"
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
@@ -211,11 +212,40 @@ int PresetsCommand(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+constexpr char kSweepStatsUsage[] =
+    "usage: dem-worker sweep-stats RESULT.json...\n"
+    "\n"
+    "Reads finished cases' result.json files and prints the sweep statistics: replicate\n"
+    "mean and standard deviation per slope and stone content, the quadratic fits of the\n"
+    "static accumulation angle (the paper's eqs. 20-21) and the trend table (its Table 4).\n";
+
+int SweepStatsCommand(const std::vector<std::string>& args) {
+  std::vector<dem::analysis::CaseScalars> cases;
+  for (const std::string& a : args) {
+    if (a == "-h" || a == "--help") {
+      std::fputs(kSweepStatsUsage, stdout);
+      return kExitOk;
+    }
+    dem::Result<dem::analysis::CaseScalars> c = dem::scenario::LoadCaseScalars(a);
+    if (!c.ok()) {
+      std::fprintf(stderr, "dem-worker: %s\n", c.status().message().c_str());
+      return kExitBadInput;
+    }
+    cases.push_back(*c);
+  }
+  if (cases.empty()) return UsageError("no result files given", kSweepStatsUsage);
+  std::fputs(dem::scenario::FormatSweepStats(dem::scenario::SweepStatistics(cases)).c_str(),
+             stdout);
+  return kExitOk;
+}
+
 const Command kCommands[] = {
     {"run", "run a flume case or a scene file offline and write its outputs", kRunUsage,
      RunCommand},
     {"presets", "list the flume presets, what they change and what a case costs",
      kPresetsUsage, PresetsCommand},
+    {"sweep-stats", "statistics of finished cases (result.json files) as a sweep",
+     kSweepStatsUsage, SweepStatsCommand},
 };
 
 void PrintMainUsage(FILE* f) {

@@ -1,0 +1,96 @@
+#include "worker/scenario/sweep_report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <sstream>
+
+#include "worker/scene/json.h"
+
+namespace dem::scenario {
+
+const std::vector<std::string>& SweepScalars() {
+  static const std::vector<std::string> names = {
+      "runout_m",        "width_m",           "max_thickness_m",     "area_m2",
+      "angle_pos_x_deg", "angle_neg_x_deg",   "angle_mean_deg",      "critical_distance_m",
+      "deposited_mass_kg", "divergence_time_s"};
+  return names;
+}
+
+Result<analysis::CaseScalars> LoadCaseScalars(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return Status::IoError(path + ": cannot open");
+  std::ostringstream text;
+  text << in.rdbuf();
+  Result<scene::Json> json = scene::ParseJson(text.str(), path);
+  if (!json.ok()) return json.status();
+  const scene::Json* c = json->Find("case");
+  if (c == nullptr || !c->is_object() || c->Find("slope_deg") == nullptr ||
+      c->Find("stone_pct") == nullptr)
+    return Status::InvalidArgument(path + ": not a case result (no case.slope_deg/stone_pct)");
+  analysis::CaseScalars s;
+  s.slope_deg = c->Find("slope_deg")->number();
+  s.stone_pct = c->Find("stone_pct")->number();
+  if (const scene::Json* r = c->Find("replicate")) s.replicate = static_cast<int>(r->number());
+  for (const auto& [key, value] : json->members()) {
+    if (value.is_number()) s.values[key] = value.number();
+    if (value.is_null()) s.values[key] = std::nan("");
+  }
+  return s;
+}
+
+analysis::SweepStats SweepStatistics(const std::vector<analysis::CaseScalars>& cases) {
+  return analysis::ComputeSweepStats(
+      cases, {"angle_pos_x_deg", "angle_neg_x_deg", "angle_mean_deg"},
+      {"runout_m", "width_m", "max_thickness_m", "area_m2", "deposited_mass_kg",
+       "angle_mean_deg"});
+}
+
+std::string FormatSweepStats(const analysis::SweepStats& s) {
+  std::string out;
+  char buf[256];
+  out += "slope_deg stone_pct n";
+  for (const std::string& k : SweepScalars()) out += " | " + k;
+  out += "\n";
+  for (const analysis::GroupStats& g : s.groups) {
+    std::snprintf(buf, sizeof buf, "%9g %9g %d", g.slope_deg, g.stone_pct, g.replicates);
+    out += buf;
+    for (const std::string& k : SweepScalars()) {
+      auto it = g.values.find(k);
+      if (it == g.values.end() || !std::isfinite(it->second.mean)) {
+        out += " | -";
+        continue;
+      }
+      std::snprintf(buf, sizeof buf, " | %.4g", it->second.mean);
+      out += buf;
+      if (g.replicates > 1) {
+        std::snprintf(buf, sizeof buf, " +- %.2g", it->second.std);
+        out += buf;
+      }
+    }
+    out += "\n";
+  }
+  out += "\nquadratic fits (eqs. 20-21): scalar = c2 x^2 + c1 x + c0\n";
+  for (const analysis::QuadraticTrend& q : s.quadratic) {
+    if (!q.fit.ok) continue;
+    std::snprintf(buf, sizeof buf, "  %s vs %s at %s = %g: %.4g x^2 %+.4g x %+.4g, R^2 = %.4f\n",
+                  q.scalar.c_str(), q.against.c_str(),
+                  q.against == "stone_pct" ? "slope_deg" : "stone_pct", q.fixed, q.fit.coeffs[2],
+                  q.fit.coeffs[1], q.fit.coeffs[0], q.fit.r2);
+    out += buf;
+  }
+  out += "\ntrends (Table 4: as the variable grows, the other averaged out)\n";
+  for (const analysis::Trend& t : s.trends) {
+    std::snprintf(buf, sizeof buf, "  %-18s vs %-9s: %s (", t.scalar.c_str(), t.against.c_str(),
+                  t.direction.c_str());
+    out += buf;
+    for (size_t k = 0; k < t.x.size(); ++k) {
+      std::snprintf(buf, sizeof buf, "%s%g: %.4g", k ? ", " : "", t.x[k], t.mean[k]);
+      out += buf;
+    }
+    out += ")\n";
+  }
+  return out;
+}
+
+}  // namespace dem::scenario

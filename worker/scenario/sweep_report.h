@@ -1,0 +1,28 @@
+// Sweep statistics from finished cases' result.json files, as text tables (dem-worker
+// sweep-stats; the service computes the same from its store).
+#ifndef DEMSVC_WORKER_SCENARIO_SWEEP_REPORT_H_
+#define DEMSVC_WORKER_SCENARIO_SWEEP_REPORT_H_
+
+#include <string>
+#include <vector>
+
+#include "worker/analysis/sweep_stats.h"
+#include "worker/engine/status.h"
+
+namespace dem::scenario {
+
+// The scalars reported per group, in table order.
+const std::vector<std::string>& SweepScalars();
+
+// Reads a case's slope, stone content, replicate and numeric scalars from its result.json.
+Result<analysis::CaseScalars> LoadCaseScalars(const std::string& path);
+
+// Statistics of a sweep in the paper's terms: angle fits (eqs. 20-21) and Table 4's trends.
+analysis::SweepStats SweepStatistics(const std::vector<analysis::CaseScalars>& cases);
+
+// Group table (mean +- std), the quadratic fits and the trend table.
+std::string FormatSweepStats(const analysis::SweepStats& s);
+
+}  // namespace dem::scenario
+
+#endif  // DEMSVC_WORKER_SCENARIO_SWEEP_REPORT_H_
