@@ -176,6 +176,9 @@ class Engine {
   // Places clump members from their clumps; returns the largest squared displacement of a
   // member since the last neighbour build.
   double UpdateClumpMembers();
+  // Places clump k's members for its orientation matrix `rot`; returns their largest squared
+  // displacement since the last neighbour build.
+  double PlaceMembers(long k, const Eigen::Matrix3d& rot);
   void ZeroLoads();
   // Velocities as at the current time (adds the pending closing half kick).
   Vec3 SyncVelocity(int sphere) const;

@@ -12,12 +12,13 @@ namespace dem {
 namespace {
 
 // Rotates body-frame angular momentum `lb` and orientation `q` by the exact flow of the
-// sub-Hamiltonian L_k^2 / 2 I_k over time h: a rotation about body axis k by phi = h L_k / I_k.
-inline void RotateAboutBodyAxis(int k, double h, const Vec3& inertia, Vec3& lb,
+// sub-Hamiltonian L_k^2 / 2 I_k over time h: a rotation about body axis k by phi = h L_k / I_k
+// (`inv_inertia` holds the 1 / I_k).
+inline void RotateAboutBodyAxis(int k, double h, const Vec3& inv_inertia, Vec3& lb,
                                 Eigen::Quaterniond& q) {
   const double lk = k == 0 ? lb.x : (k == 1 ? lb.y : lb.z);
-  const double ik = k == 0 ? inertia.x : (k == 1 ? inertia.y : inertia.z);
-  const double phi = h * lk / ik;
+  const double ik = k == 0 ? inv_inertia.x : (k == 1 ? inv_inertia.y : inv_inertia.z);
+  const double phi = h * lk * ik;
   // cos and sin of phi/2 (for the quaternion) and, by the double-angle formulas, of phi. The
   // angle is tiny in a time step (|w| dt << 1): a Taylor series to x^9 is exact to rounding
   // below |phi/2| = 0.1 and far cheaper than sincos, which took 8 % of a clump flow step.
@@ -296,7 +297,8 @@ void Engine::KickDrift() {
   }
   const double hd = 0.5 * dt;
   const long nc = static_cast<long>(c.size());
-#pragma omp parallel for num_threads(threads) schedule(static)
+  // Clumps: kick, drift, rotate, then place their members (one pass).
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : max2)
   for (long k = 0; k < nc; ++k) {
     c.v[k] += h * ((1.0 / c.mass[k]) * c.f[k] + grav);
     c.ang_mom[k] += h * c.t[k];
@@ -305,35 +307,40 @@ void Engine::KickDrift() {
     Eigen::Quaterniond q = c.q[k];
     Vec3 lb = RotateT(q.toRotationMatrix(), c.ang_mom[k]);
     const Vec3 in = c.inertia[k];
-    RotateAboutBodyAxis(0, hd, in, lb, q);
-    RotateAboutBodyAxis(1, hd, in, lb, q);
-    RotateAboutBodyAxis(2, dt, in, lb, q);
-    RotateAboutBodyAxis(1, hd, in, lb, q);
-    RotateAboutBodyAxis(0, hd, in, lb, q);
+    const Vec3 inv{1.0 / in.x, 1.0 / in.y, 1.0 / in.z};
+    RotateAboutBodyAxis(0, hd, inv, lb, q);
+    RotateAboutBodyAxis(1, hd, inv, lb, q);
+    RotateAboutBodyAxis(2, dt, inv, lb, q);
+    RotateAboutBodyAxis(1, hd, inv, lb, q);
+    RotateAboutBodyAxis(0, hd, inv, lb, q);
     q.normalize();
     c.q[k] = q;
     const Eigen::Matrix3d rot = q.toRotationMatrix();
-    c.w[k] = Rotate(rot, {lb.x / in.x, lb.y / in.y, lb.z / in.z});
+    c.w[k] = Rotate(rot, {lb.x * inv.x, lb.y * inv.y, lb.z * inv.z});
+    max2 = std::max(max2, PlaceMembers(k, rot));
   }
-  max_move2 = std::max(max2, UpdateClumpMembers());
+  max_move2 = max2;
+}
+
+double Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot) {
+  double max2 = 0.0;
+  const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
+  for (int i = s0; i < s1; ++i) {
+    const Vec3 off = Rotate(rot, s.body_offset[i]);
+    s.offset[i] = off;
+    s.p[i].x = c.x[k] + off;
+    s.k[i].v = c.v[k] + Cross(c.w[k], off);
+    s.k[i].w = c.w[k];
+    max2 = std::max(max2, Norm2(s.p[i].x - x_at_build[i]));
+  }
+  return max2;
 }
 
 double Engine::UpdateClumpMembers() {
   const long nc = static_cast<long>(c.size());
   double max2 = 0.0;
 #pragma omp parallel for num_threads(threads) schedule(static) reduction(max : max2)
-  for (long k = 0; k < nc; ++k) {
-    const Eigen::Matrix3d rot = c.q[k].toRotationMatrix();
-    const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
-    for (int i = s0; i < s1; ++i) {
-      const Vec3 off = Rotate(rot, s.body_offset[i]);
-      s.offset[i] = off;
-      s.p[i].x = c.x[k] + off;
-      s.k[i].v = c.v[k] + Cross(c.w[k], off);
-      s.k[i].w = c.w[k];
-      max2 = std::max(max2, Norm2(s.p[i].x - x_at_build[i]));
-    }
-  }
+  for (long k = 0; k < nc; ++k) max2 = std::max(max2, PlaceMembers(k, c.q[k].toRotationMatrix()));
   return max2;
 }
 

@@ -50,7 +50,7 @@ std::string FormatSweepStats(const analysis::SweepStats& s) {
   std::string out;
   char buf[256];
   out += "slope_deg stone_pct n";
-  for (const std::string& k : SweepScalars()) out += " | " + k;
+  for (const std::string& k : SweepScalars()) out.append(" | ").append(k);
   out += "\n";
   for (const analysis::GroupStats& g : s.groups) {
     std::snprintf(buf, sizeof buf, "%9g %9g %d", g.slope_deg, g.stone_pct, g.replicates);
