@@ -152,7 +152,7 @@ TEST(FlumeTest, CostEstimateOfQuickFitsTheBudget) {
 
 // The tiny preset at 30 and 65 degrees: the steeper chute sends the material further and
 // leaves a thinner deposit (the paper's Table 4: runout up, maximum thickness down). Without
-// stones: in tiny, 8 coarse clumps 0.12 m across would set the maximum thickness alone.
+// stones: in tiny, a few coarse clumps 0.14 m across would set the maximum thickness alone.
 // The two cases run side by side, one thread each.
 TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
   const std::string root = testing::TempDir() + "/flume_case_test";

@@ -42,6 +42,12 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
     std::fprintf(options.progress,
                  "  particles: %ld fine + %ld coarse clumps (coarse/fine volume %.2f)\n",
                  fs->fine_bodies, fs->coarse_bodies, fs->shapes.ratio());
+    if (Result<CostEstimate> e = EstimateCost(spec, p); e.ok()) {
+      std::fprintf(options.progress,
+                   "  cost: %ld spheres, dt %.3g s, at most %ld steps (%.3g sphere-steps, "
+                   "about %.0f s per thread at most)\n",
+                   e->spheres, e->time_step, e->steps, e->sphere_steps, e->seconds_per_thread);
+    }
   }
   std::error_code ec;
   std::filesystem::create_directories(options.out_dir, ec);

@@ -67,24 +67,34 @@ std::vector<Preset> MakePresets() {
                "Table 1 with G = 10 MPa (time step 10x larger; overlaps about 20x larger, still "
                "under 1 % of a radius in a 30 kg pile)",
                standard});
+  // Diameters x3.3: slope 45 / stone 30 runs in about 2.5 min on the project's 2-core machine
+  // (x3 took 3.2 min; the issue asks for at most 3).
   FlumeParams quick = standard;
-  quick.fine_diameter_m *= 3;
-  quick.coarse_diameter_m *= 3;
+  quick.fine_diameter_m *= 3.3;
+  quick.coarse_diameter_m *= 3.3;
   quick.max_run_time_s = 6.0;
+  quick.snapshot_interval_s = 0.2;
+  // At rest when the RMS speed is below 0.02 m/s: a 13 mm grain's diameter in 0.7 s (the
+  // default 0.01 m/s kept runs going for a second or more over a deposit that had stopped
+  // but for single grains rolling on the plate).
+  quick.rest_speed_m_s = 0.02;
   v.push_back({"quick",
-               "standard with both base-sphere diameters x3 (12 and 42 mm): 27x fewer particles "
-               "and a 3x larger step, about 80x cheaper; the run is capped at 6 s",
+               "standard with both base-sphere diameters x3.3 (13.2 and 46.2 mm): 36x fewer "
+               "particles and a 3.3x larger step, about 120x cheaper; at rest below 0.02 m/s RMS; "
+               "snapshots every 0.2 s; the run capped at 6 s",
                quick});
   // Not less mass: 3 kg spreads as a single layer of grains, whose runout is set by grains
   // bouncing off the plate and falls with slope, unlike a flow of 30 kg.
   FlumeParams tiny = standard;
-  tiny.fine_diameter_m *= 5;
-  tiny.coarse_diameter_m *= 5;
+  tiny.fine_diameter_m *= 6;
+  tiny.coarse_diameter_m *= 6;
   tiny.max_run_time_s = 4.0;
+  tiny.rest_speed_m_s = 0.03;
   tiny.snapshot_interval_s = 0;
   v.push_back({"tiny",
-               "standard with both base-sphere diameters x5 (20 and 70 mm: about 900 clumps), "
-               "the run capped at 4 s, first and last snapshots only: for tests",
+               "standard with both base-sphere diameters x6 (24 and 84 mm: 500-740 clumps), "
+               "at rest below 0.03 m/s RMS, the run capped at 4 s, first and last snapshots "
+               "only: for tests",
                tiny});
   return v;
 }
