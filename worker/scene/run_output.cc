@@ -5,6 +5,7 @@
 #include <filesystem>
 
 #include "worker/scene/json_reader.h"
+#include "worker/scene/json_writer.h"
 #include "worker/scene/runner.h"
 
 namespace dem::scene {
@@ -21,24 +22,6 @@ std::string PairName(int a, int b) {
     return x == PairTypeStats::kWallGroup ? std::string("wall") : std::string("g").append(std::to_string(x));
   };
   return g(a) + "_" + g(b);
-}
-
-std::string JsonString(const std::string& s) {
-  std::string out = "\"";
-  for (const char ch : s) {
-    const unsigned char c = static_cast<unsigned char>(ch);
-    if (c == '"' || c == '\\') {
-      out += '\\';
-      out += ch;
-    } else if (c < 0x20) {
-      char buf[8];
-      std::snprintf(buf, sizeof buf, "\\u%04x", c);
-      out += buf;
-    } else {
-      out += ch;
-    }
-  }
-  return out + "\"";
 }
 
 }  // namespace
@@ -163,10 +146,10 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
   const std::string path = Path("summary.json"), tmp = path + ".tmp";
   FILE* f = std::fopen(tmp.c_str(), "w");
   if (f == nullptr) return Status::IoError(tmp + ": cannot open for writing: " + strerror(errno));
-  std::fprintf(f, "{\n  \"scene\": %s,\n", JsonString(scene.source).c_str());
-  std::fprintf(f, "  \"stop_reason\": %s,\n", JsonString(s.stop_reason).c_str());
+  std::fprintf(f, "{\n  \"scene\": %s,\n", JsonQuote(scene.source).c_str());
+  std::fprintf(f, "  \"stop_reason\": %s,\n", JsonQuote(s.stop_reason).c_str());
   if (scene.settle.enabled)
-    std::fprintf(f, "  \"settle_reason\": %s,\n", JsonString(s.settle_reason).c_str());
+    std::fprintf(f, "  \"settle_reason\": %s,\n", JsonQuote(s.settle_reason).c_str());
   std::fprintf(f, "  \"steps\": %ld,\n  \"settle_steps\": %ld,\n", s.steps, s.settle_steps);
   std::fprintf(f, "  \"simulated_time_s\": %.17g,\n", s.simulated_time);
   std::fprintf(f, "  \"settle_time_s\": %.17g,\n", s.settle_time);
