@@ -162,7 +162,7 @@ class PairLoop {
     Apply(a, b, cf, g.n, g.overlap);
   }
 
-  void Apply(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
+  [[gnu::always_inline]] void Apply(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
     main_[a].f += cf.force;
     main_[a].t += cf.torque_i;
     SphereLoad* dst = main_;
