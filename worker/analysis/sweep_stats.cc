@@ -89,27 +89,20 @@ SweepStats ComputeSweepStats(const std::vector<CaseScalars>& cases,
 
   // Quadratic fits through the group means: gamma(sigma) per slope, gamma(theta) per stone.
   for (const std::string& name : fit_scalars) {
-    for (double slope : slopes) {
-      std::vector<double> x, y;
-      for (double stone : stones) {
-        const double m = group_mean(slope, stone, name);
-        if (std::isfinite(m)) {
-          x.push_back(stone);
-          y.push_back(m);
+    for (const bool along_stone : {true, false}) {
+      for (double fixed : along_stone ? slopes : stones) {
+        std::vector<double> x, y;
+        for (double v : along_stone ? stones : slopes) {
+          const double m = along_stone ? group_mean(fixed, v, name) : group_mean(v, fixed, name);
+          if (std::isfinite(m)) {
+            x.push_back(v);
+            y.push_back(m);
+          }
         }
+        if (x.size() >= 3)
+          out.quadratic.push_back({name, along_stone ? "stone_pct" : "slope_deg", fixed,
+                                   FitPolynomial(x, y, 2)});
       }
-      if (x.size() >= 3) out.quadratic.push_back({name, "stone_pct", slope, FitPolynomial(x, y, 2)});
-    }
-    for (double stone : stones) {
-      std::vector<double> x, y;
-      for (double slope : slopes) {
-        const double m = group_mean(slope, stone, name);
-        if (std::isfinite(m)) {
-          x.push_back(slope);
-          y.push_back(m);
-        }
-      }
-      if (x.size() >= 3) out.quadratic.push_back({name, "slope_deg", stone, FitPolynomial(x, y, 2)});
     }
   }
 

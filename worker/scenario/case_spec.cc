@@ -87,12 +87,9 @@ Result<CaseSpec> ParseCase(std::string_view text, const std::string& source) {
 }
 
 Result<CaseSpec> LoadCase(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::IoError(path + ": cannot open the case file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Status::IoError(path + ": read failed");
-  return ParseCase(text.str(), path);
+  Result<std::string> text = scene::ReadTextFile(path, "case file");
+  if (!text.ok()) return text.status();
+  return ParseCase(*text, path);
 }
 
 bool LooksLikeCase(std::string_view text) {

@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "worker/scene/json.h"
+#include "worker/scene/json_reader.h"
 
 namespace dem::scenario {
 
@@ -18,11 +19,9 @@ const std::vector<std::string>& SweepScalars() {
 }
 
 Result<analysis::CaseScalars> LoadCaseScalars(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::IoError(path + ": cannot open");
-  std::ostringstream text;
-  text << in.rdbuf();
-  Result<scene::Json> json = scene::ParseJson(text.str(), path);
+  Result<std::string> text = scene::ReadTextFile(path, "result file");
+  if (!text.ok()) return text.status();
+  Result<scene::Json> json = scene::ParseJson(*text, path);
   if (!json.ok()) return json.status();
   const scene::Json* c = json->Find("case");
   if (c == nullptr || !c->is_object() || c->Find("slope_deg") == nullptr ||

@@ -46,6 +46,9 @@ struct NumberRange {
   std::string Describe() const;
 };
 
+// The whole file at `path`; IoError "<path>: cannot open the <what>" or "<path>: read failed".
+Result<std::string> ReadTextFile(const std::string& path, const std::string& what);
+
 // Shortest decimal text that reads back as v (e.g. "-5", "0.25", "1e-07").
 std::string FormatNumber(double v);
 

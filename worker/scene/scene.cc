@@ -320,14 +320,11 @@ Result<Scene> ParseScene(std::string_view text, const std::string& source,
 }
 
 Result<Scene> LoadScene(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return Status::IoError(path + ": cannot open the scene file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return Status::IoError(path + ": read failed");
+  Result<std::string> text = ReadTextFile(path, "scene file");
+  if (!text.ok()) return text.status();
   const size_t slash = path.find_last_of('/');
   const std::string dir = slash == std::string::npos ? "" : path.substr(0, slash + 1);
-  return ParseScene(text.str(), path, dir);
+  return ParseScene(*text, path, dir);
 }
 
 }  // namespace dem::scene
