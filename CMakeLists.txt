@@ -50,7 +50,10 @@ endif()
 
 include_directories(${PROJECT_SOURCE_DIR})
 
+add_subdirectory(proto)
 add_subdirectory(worker)
+add_subdirectory(server)
+add_subdirectory(client)
 if(DEMSVC_BUILD_TESTS)
   add_subdirectory(tests)
 endif()

@@ -13,16 +13,34 @@ file(GLOB DEM_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/
 add_library(dem_scene STATIC ${DEM_SCENE_SOURCES})
 target_link_libraries(dem_scene PUBLIC dem_engine)
 
-# Deposit metrics and sweep statistics: pure functions over snapshots (engine types only).
+# Sweep statistics and least-squares fits: plain numbers in, plain numbers out (Eigen only).
+# demd links this one to answer GetSweepStats without linking the engine.
+add_library(dem_stats STATIC ${CMAKE_CURRENT_SOURCE_DIR}/analysis/fit.cc
+                             ${CMAKE_CURRENT_SOURCE_DIR}/analysis/sweep_stats.cc)
+target_link_libraries(dem_stats PUBLIC Eigen3::Eigen)
+
+# Deposit metrics: pure functions over snapshots (engine types only).
 file(GLOB DEM_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/analysis/*.cc)
+list(REMOVE_ITEM DEM_ANALYSIS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/analysis/fit.cc
+                                      ${CMAKE_CURRENT_SOURCE_DIR}/analysis/sweep_stats.cc)
 add_library(dem_analysis STATIC ${DEM_ANALYSIS_SOURCES})
-target_link_libraries(dem_analysis PUBLIC dem_engine)
+target_link_libraries(dem_analysis PUBLIC dem_engine dem_stats)
+
+# The flume's parameters and presets: a table of named numbers with no engine dependency, so
+# demd validates overrides with the same ranges as the worker.
+add_library(dem_params STATIC ${CMAKE_CURRENT_SOURCE_DIR}/scenario/flume_params.cc)
 
 # The paper's flume: presets, cases, the case runner and its result files.
 file(GLOB DEM_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cc)
+list(REMOVE_ITEM DEM_SCENARIO_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/scenario/flume_params.cc)
 add_library(dem_scenario STATIC ${DEM_SCENARIO_SOURCES})
-target_link_libraries(dem_scenario PUBLIC dem_scene dem_analysis)
+target_link_libraries(dem_scenario PUBLIC dem_scene dem_analysis dem_params)
 target_compile_definitions(dem_scenario PRIVATE DEMSVC_VERSION="${DEMSVC_VERSION_STRING}")
 
+# The worker's side of the service: lease, run, stream progress, upload (gRPC).
+file(GLOB DEM_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cc)
+add_library(dem_serve STATIC ${DEM_SERVE_SOURCES})
+target_link_libraries(dem_serve PUBLIC dem_scenario dem_proto spdlog::spdlog)
+
 add_executable(dem-worker ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
-target_link_libraries(dem-worker PRIVATE dem_scenario spdlog::spdlog)
+target_link_libraries(dem-worker PRIVATE dem_serve dem_scenario spdlog::spdlog)

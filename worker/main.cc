@@ -18,6 +18,7 @@
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
+#include "worker/serve/serve_command.h"
 
 namespace {
 
@@ -234,7 +235,7 @@ int SweepStatsCommand(const std::vector<std::string>& args) {
     cases.push_back(*c);
   }
   if (cases.empty()) return UsageError("no result files given", kSweepStatsUsage);
-  std::fputs(dem::scenario::FormatSweepStats(dem::scenario::SweepStatistics(cases)).c_str(),
+  std::fputs(dem::scenario::FormatSweepStats(dem::analysis::PaperSweepStats(cases)).c_str(),
              stdout);
   return kExitOk;
 }
@@ -246,6 +247,8 @@ const Command kCommands[] = {
      kPresetsUsage, PresetsCommand},
     {"sweep-stats", "statistics of finished cases (result.json files) as a sweep",
      kSweepStatsUsage, SweepStatsCommand},
+    {"serve", "lease cases from demd, run them and upload the results (the service)",
+     dem::serve::kServeUsage, dem::serve::ServeCommand},
 };
 
 void PrintMainUsage(FILE* f) {

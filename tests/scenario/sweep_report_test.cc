@@ -27,7 +27,7 @@ TEST(SweepReportTest, LoadsScalarsAndReportsGroups) {
   EXPECT_EQ(b->replicate, 1);
   EXPECT_EQ(a->values.at("runout_m"), 1.0);
   EXPECT_TRUE(std::isnan(a->values.at("critical_distance_m")));
-  const analysis::SweepStats s = SweepStatistics({*a, *b});
+  const analysis::SweepStats s = analysis::PaperSweepStats({*a, *b});
   ASSERT_EQ(s.groups.size(), 1u);
   EXPECT_NEAR(s.groups[0].values.at("runout_m").mean, 1.1, 1e-12);
   EXPECT_NEAR(s.groups[0].values.at("runout_m").std, std::sqrt(0.02), 1e-12);

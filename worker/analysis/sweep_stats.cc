@@ -134,4 +134,18 @@ SweepStats ComputeSweepStats(const std::vector<CaseScalars>& cases,
   return out;
 }
 
+const std::vector<std::string>& PaperScalars() {
+  static const std::vector<std::string> names = {
+      "runout_m",          "width_m",          "max_thickness_m", "area_m2",
+      "angle_pos_x_deg",   "angle_neg_x_deg",  "angle_mean_deg",  "critical_distance_m",
+      "deposited_mass_kg", "divergence_time_s"};
+  return names;
+}
+
+SweepStats PaperSweepStats(const std::vector<CaseScalars>& cases) {
+  return ComputeSweepStats(cases, {"angle_pos_x_deg", "angle_neg_x_deg", "angle_mean_deg"},
+                           {"runout_m", "width_m", "max_thickness_m", "area_m2",
+                            "deposited_mass_kg", "angle_mean_deg"});
+}
+
 }  // namespace dem::analysis

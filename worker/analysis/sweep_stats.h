@@ -56,6 +56,12 @@ SweepStats ComputeSweepStats(const std::vector<CaseScalars>& cases,
                              const std::vector<std::string>& fit_scalars,
                              const std::vector<std::string>& trend_scalars);
 
+// The scalars the paper reports per (slope, stone content) group, in table order.
+const std::vector<std::string>& PaperScalars();
+// A sweep's statistics in the paper's terms: quadratic fits of the static angles (eqs. 20-21)
+// and Table 4's trend rows. The worker's sweep-stats and demd's GetSweepStats both use this.
+SweepStats PaperSweepStats(const std::vector<CaseScalars>& cases);
+
 // Classifies a sequence of means (ordered by the variable) as Trend::direction describes.
 std::string ClassifyTrend(const std::vector<double>& mean);
 

@@ -63,6 +63,7 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   ro.out_dir = options.out_dir;
   ro.progress = options.progress;
   ro.cancelled = options.cancelled;
+  ro.on_progress = options.on_progress;
   ro.on_row = [&](double t, const Simulation& sim, const StepStats& st) -> Status {
     Snapshot snap = sim.TakeSnapshot();
     analysis::Arrival a =

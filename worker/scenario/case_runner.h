@@ -22,6 +22,7 @@
 #include "worker/analysis/time_series.h"
 #include "worker/engine/status.h"
 #include "worker/scenario/case_spec.h"
+#include "worker/scene/runner.h"
 
 namespace dem::scenario {
 
@@ -31,6 +32,8 @@ struct CaseRunOptions {
   FILE* progress = stderr;     // progress lines; nullptr = silent
   // Called after each time-series sample (about every sample_interval_s of simulated time).
   std::function<void(const analysis::CaseSample&)> on_sample;
+  // About once a second of wall time, settling and run alike.
+  std::function<void(const scene::RunProgress&)> on_progress;
   std::function<bool()> cancelled;  // polled; true stops the run ("cancelled")
 };
 

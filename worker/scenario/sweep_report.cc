@@ -10,14 +10,6 @@
 
 namespace dem::scenario {
 
-const std::vector<std::string>& SweepScalars() {
-  static const std::vector<std::string> names = {
-      "runout_m",        "width_m",           "max_thickness_m",     "area_m2",
-      "angle_pos_x_deg", "angle_neg_x_deg",   "angle_mean_deg",      "critical_distance_m",
-      "deposited_mass_kg", "divergence_time_s"};
-  return names;
-}
-
 Result<analysis::CaseScalars> LoadCaseScalars(const std::string& path) {
   Result<std::string> text = scene::ReadTextFile(path, "result file");
   if (!text.ok()) return text.status();
@@ -38,23 +30,16 @@ Result<analysis::CaseScalars> LoadCaseScalars(const std::string& path) {
   return s;
 }
 
-analysis::SweepStats SweepStatistics(const std::vector<analysis::CaseScalars>& cases) {
-  return analysis::ComputeSweepStats(
-      cases, {"angle_pos_x_deg", "angle_neg_x_deg", "angle_mean_deg"},
-      {"runout_m", "width_m", "max_thickness_m", "area_m2", "deposited_mass_kg",
-       "angle_mean_deg"});
-}
-
 std::string FormatSweepStats(const analysis::SweepStats& s) {
   std::string out;
   char buf[256];
   out += "slope_deg stone_pct n";
-  for (const std::string& k : SweepScalars()) out.append(" | ").append(k);
+  for (const std::string& k : analysis::PaperScalars()) out.append(" | ").append(k);
   out += "\n";
   for (const analysis::GroupStats& g : s.groups) {
     std::snprintf(buf, sizeof buf, "%9g %9g %d", g.slope_deg, g.stone_pct, g.replicates);
     out += buf;
-    for (const std::string& k : SweepScalars()) {
+    for (const std::string& k : analysis::PaperScalars()) {
       auto it = g.values.find(k);
       if (it == g.values.end() || !std::isfinite(it->second.mean)) {
         out += " | -";

@@ -11,14 +11,8 @@
 
 namespace dem::scenario {
 
-// The scalars reported per group, in table order.
-const std::vector<std::string>& SweepScalars();
-
 // Reads a case's slope, stone content, replicate and numeric scalars from its result.json.
 Result<analysis::CaseScalars> LoadCaseScalars(const std::string& path);
-
-// Statistics of a sweep in the paper's terms: angle fits (eqs. 20-21) and Table 4's trends.
-analysis::SweepStats SweepStatistics(const std::vector<analysis::CaseScalars>& cases);
 
 // Group table (mean +- std), the quadratic fits and the trend table.
 std::string FormatSweepStats(const analysis::SweepStats& s);

@@ -18,25 +18,39 @@ double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 // body, so it is not worth doing every step.
 constexpr long kEnergyCheckEvery = 10;
 
-// Prints a progress line about every `interval` seconds of wall time.
+// Prints a progress line about every `interval` seconds of wall time, and calls the progress
+// callback about once a second.
 class ProgressMeter {
  public:
-  ProgressMeter(FILE* out, double interval, const Simulation& sim)
-      : out_(out),
-        interval_(interval),
-        last_(Clock::now()),
-        last_step_(sim.step()),
-        last_time_(sim.time()) {}
+  ProgressMeter(FILE* out, double interval, const Simulation& sim,
+                std::function<void(const RunProgress&)> callback)
+      : out_(out), interval_(interval), callback_(std::move(callback)) {
+    line_ = call_ = {Clock::now(), sim.step(), sim.time()};
+  }
 
   // `t` and `cap` are on the stage's clock; `cap_is_bound`: the stage may end before `cap`.
   void Maybe(const char* stage, double t, double cap, bool cap_is_bound, const Simulation& sim) {
-    if (out_ == nullptr) return;
+    if (out_ == nullptr && !callback_) return;
     const Clock::time_point now = Clock::now();
-    const double dt_wall = Seconds(now - last_);
-    if (dt_wall < interval_) return;
-    const double steps_per_s = (sim.step() - last_step_) / dt_wall;
-    const double sim_per_s = (sim.time() - last_time_) / dt_wall;
+    const bool line_due = out_ != nullptr && Seconds(now - line_.wall) >= interval_;
+    const bool call_due = callback_ && Seconds(now - call_.wall) >= kCallbackInterval;
+    if (!line_due && !call_due) return;
     const StepStats st = sim.Stats();
+    if (call_due) {
+      RunProgress p;
+      p.stage = stage;
+      p.step = sim.step();
+      p.time = t;
+      p.cap = cap;
+      p.kinetic_energy = st.kinetic_energy;
+      p.sim_per_wall = (sim.time() - call_.time) / Seconds(now - call_.wall);
+      callback_(p);
+      call_ = {now, sim.step(), sim.time()};
+    }
+    if (!line_due) return;
+    const double dt_wall = Seconds(now - line_.wall);
+    const double steps_per_s = (sim.step() - line_.step) / dt_wall;
+    const double sim_per_s = (sim.time() - line_.time) / dt_wall;
     std::fprintf(out_, "[%s] t=%.4f s", stage, t);
     if (std::isfinite(cap)) {
       const double eta = sim_per_s > 0 ? (cap - t) / sim_per_s : INFINITY;
@@ -46,17 +60,20 @@ class ProgressMeter {
     std::fprintf(out_, "  KE=%.4g J (%.3g J/body)  %.0f steps/s\n", st.kinetic_energy,
                  st.kinetic_energy / std::max(1, sim.num_bodies()), steps_per_s);
     std::fflush(out_);
-    last_ = now;
-    last_step_ = sim.step();
-    last_time_ = sim.time();
+    line_ = {now, sim.step(), sim.time()};
   }
 
  private:
+  static constexpr double kCallbackInterval = 1.0;  // s of wall time
+  struct Mark {
+    Clock::time_point wall;
+    long step;
+    double time;
+  };
   FILE* out_;
   double interval_;
-  Clock::time_point last_;
-  long last_step_;
-  double last_time_;
+  std::function<void(const RunProgress&)> callback_;
+  Mark line_, call_;
 };
 
 // Tracks "kinetic energy per body below a threshold for `sustain` seconds".
@@ -139,7 +156,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   summary.bodies = sim.num_bodies();
   summary.spheres = sim.num_spheres();
   const double dt = sim.time_step();
-  ProgressMeter meter(options.progress, o.progress_interval, sim);
+  ProgressMeter meter(options.progress, o.progress_interval, sim, options.on_progress);
   if (options.progress != nullptr) {
     std::fprintf(options.progress,
                  "%s: %d bodies, %d spheres, dt=%.4g s (%.3g x Rayleigh time %.4g s)\n",

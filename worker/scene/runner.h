@@ -25,12 +25,24 @@
 
 namespace dem::scene {
 
+// Where a run stands, for callers that report progress elsewhere (the service's worker).
+struct RunProgress {
+  const char* stage = "";      // "settle" or "run"
+  long step = 0;               // engine steps so far, both stages
+  double time = 0;             // s on the stage's clock
+  double cap = 0;              // s, the stage's time limit (it may end sooner at rest)
+  double kinetic_energy = 0;   // J, all bodies
+  double sim_per_wall = 0;     // simulated seconds per wall second, recently
+};
+
 struct RunnerOptions {
   std::string out_dir = "out";  // output directory
   FILE* progress = stderr;      // progress lines; nullptr = silent
   // Called after each timeseries.csv row of the run stage with the run-stage time and that
   // step's statistics (contacts included); a non-OK status ends the run with it.
   std::function<Status(double t, const Simulation& sim, const StepStats& stats)> on_row;
+  // Called about once a second of wall time during both stages.
+  std::function<void(const RunProgress&)> on_progress;
   // Polled every few steps of both stages; true ends the run with stop reason "cancelled".
   std::function<bool()> cancelled;
 };

@@ -1,0 +1,156 @@
+#include "client/format.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <cstdio>
+
+namespace dem::cli {
+
+namespace {
+std::string Fmt(const char* f, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, f, v);
+  return buf;
+}
+}  // namespace
+
+std::string StateName(v1::JobState s) {
+  switch (s) {
+    case v1::JOB_STATE_QUEUED: return "queued";
+    case v1::JOB_STATE_RUNNING: return "running";
+    case v1::JOB_STATE_SUCCEEDED: return "succeeded";
+    case v1::JOB_STATE_FAILED: return "failed";
+    case v1::JOB_STATE_CANCELLED: return "cancelled";
+    default: return "unknown";
+  }
+}
+
+bool StateFromName(const std::string& name, v1::JobState* s) {
+  for (v1::JobState st : {v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED,
+                          v1::JOB_STATE_FAILED, v1::JOB_STATE_CANCELLED}) {
+    if (StateName(st) == name) {
+      *s = st;
+      return true;
+    }
+  }
+  return false;
+}
+
+std::string Describe(const v1::CaseSpec& s) {
+  std::string out = Fmt("%g deg / ", s.slope_deg()) + Fmt("%g %% stone, replicate ", s.stone_pct()) +
+                    std::to_string(s.replicate()) + ", preset " + s.preset();
+  if (s.has_seed()) out += ", seed " + std::to_string(s.seed());
+  return out;
+}
+
+std::string HumanDuration(double s) {
+  if (!(s >= 0) || !std::isfinite(s)) return "?";
+  if (s < 90) return Fmt("%.0f s", s);
+  if (s < 5400) return Fmt("%.0f min", s / 60);
+  return Fmt("%.1f h", s / 3600);
+}
+
+std::string ProgressBar(const v1::Progress& p, int width) {
+  const double pct = std::clamp(p.percent(), 0.0, 100.0);
+  const int filled = static_cast<int>(std::lround(pct / 100 * width));
+  std::string bar = "[" + std::string(filled, '#') + std::string(width - filled, '-') + "] ";
+  bar += Fmt("%3.0f %% ", pct) + (p.phase().empty() ? "starting" : p.phase());
+  if (p.phase() == "running") bar += Fmt(" t=%.2f s", p.sim_time_s());
+  if (p.mass_arrived_kg() > 0) bar += Fmt(", %.1f kg on the plate", p.mass_arrived_kg());
+  if (p.eta_s() > 0) bar += ", ETA <= " + HumanDuration(p.eta_s());
+  return bar;
+}
+
+std::string CaseLine(const v1::Case& c) {
+  char head[160];
+  std::snprintf(head, sizeof head, "%-8s %-9s slope %4g  stone %5g %%  rep %d  %-8s", c.id().c_str(),
+                StateName(c.state()).c_str(), c.spec().slope_deg(), c.spec().stone_pct(),
+                c.spec().replicate(), c.spec().preset().c_str());
+  std::string out = head;
+  if (c.state() == v1::JOB_STATE_RUNNING) {
+    out += "  " + ProgressBar(c.progress(), 20);
+    if (c.cancel_requested()) out += " (stopping)";
+  } else if (!c.error().empty() && c.state() != v1::JOB_STATE_SUCCEEDED) {
+    out += "  " + c.error();
+  } else if (c.state() == v1::JOB_STATE_QUEUED && c.attempts() > 0) {
+    out += "  (attempt " + std::to_string(c.attempts() + 1) + " next)";
+  }
+  return out;
+}
+
+std::string SweepLine(const v1::Sweep& s) {
+  char buf[256];
+  std::snprintf(buf, sizeof buf,
+                "%-6s %-9s %d cases: %d succeeded, %d running, %d queued, %d failed, %d cancelled",
+                s.id().c_str(), StateName(s.state()).c_str(), s.total(), s.succeeded(),
+                s.running(), s.queued(), s.failed(), s.cancelled());
+  std::string out = buf;
+  if (!s.spec().name().empty()) out += "  \"" + s.spec().name() + "\"";
+  return out;
+}
+
+std::vector<std::string> ScalarColumns() {
+  std::vector<std::string> cols;
+  const google::protobuf::Descriptor* d = v1::DepositResult::descriptor();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const google::protobuf::FieldDescriptor* f = d->field(i);
+    if (!f->is_repeated() && (f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE ||
+                              f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_STRING) &&
+        f->name() != "engine_version")
+      cols.push_back(f->name());
+  }
+  return cols;
+}
+
+std::string ScalarValue(const v1::DepositResult& r, const std::string& column) {
+  const google::protobuf::FieldDescriptor* f = r.GetDescriptor()->FindFieldByName(column);
+  if (f == nullptr) return "";
+  if (f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_STRING)
+    return r.GetReflection()->GetString(r, f);
+  const double v = r.GetReflection()->GetDouble(r, f);
+  return std::isfinite(v) ? Fmt("%.6g", v) : "";
+}
+
+std::string DepositTable(const v1::DepositResult& r) {
+  struct Row {
+    const char* label;
+    double v;
+    const char* unit;
+  };
+  const Row rows[] = {
+      {"runout (toe line to the deposit's front)", r.runout_m(), "m"},
+      {"width", r.width_m(), "m"},
+      {"maximum thickness", r.max_thickness_m(), "m"},
+      {"plan area", r.area_m2(), "m^2"},
+      {"static accumulation angle, +x flank", r.angle_pos_x_deg(), "deg"},
+      {"static accumulation angle, -x flank", r.angle_neg_x_deg(), "deg"},
+      {"critical distance L_c", r.critical_distance_m(), "m"},
+      {"mass deposited on the base plate", r.deposited_mass_kg(), "kg"},
+      {"coarse/fine divergence time", r.divergence_time_s(), "s"},
+  };
+  std::string out;
+  for (const Row& row : rows) {
+    char buf[160];
+    if (std::isfinite(row.v)) {
+      std::snprintf(buf, sizeof buf, "  %-42s %10.4g %s\n", row.label, row.v, row.unit);
+    } else {
+      std::snprintf(buf, sizeof buf, "  %-42s %10s\n", row.label, "-");
+    }
+    out += buf;
+  }
+  out += "  stop reason: " + r.stop_reason() + " (settling: " + r.settle_reason() + ")\n";
+  return out;
+}
+
+std::string ToJson(const google::protobuf::Message& m) {
+  google::protobuf::util::JsonPrintOptions o;
+  o.preserve_proto_field_names = true;
+  o.always_print_primitive_fields = true;
+  o.add_whitespace = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(m, &out, o);
+  return out;
+}
+
+}  // namespace dem::cli

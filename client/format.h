@@ -1,0 +1,35 @@
+// How demctl prints: case lines, progress bars, the deposit table, CSV and JSON.
+#ifndef DEMSVC_CLIENT_FORMAT_H_
+#define DEMSVC_CLIENT_FORMAT_H_
+
+#include <google/protobuf/message.h>
+
+#include <string>
+#include <vector>
+
+#include "dem/v1/job.pb.h"
+#include "dem/v1/job_service.pb.h"
+
+namespace dem::cli {
+
+std::string StateName(v1::JobState s);  // "queued", "running", ...
+bool StateFromName(const std::string& name, v1::JobState* s);
+// "45 deg / 30 % stone, replicate 0, preset quick"
+std::string Describe(const v1::CaseSpec& s);
+// One line: id, state, coordinates, progress or error.
+std::string CaseLine(const v1::Case& c);
+std::string SweepLine(const v1::Sweep& s);
+// "[#######-------]  45 % settling, ETA <= 1 min 20 s"
+std::string ProgressBar(const v1::Progress& p, int width);
+std::string HumanDuration(double s);
+// Every number of the deposit, one per line, with units, as a table.
+std::string DepositTable(const v1::DepositResult& r);
+// The DepositResult's scalar fields (the columns of --csv), in field order.
+std::vector<std::string> ScalarColumns();
+std::string ScalarValue(const v1::DepositResult& r, const std::string& column);
+// snake_case JSON, every field present.
+std::string ToJson(const google::protobuf::Message& m);
+
+}  // namespace dem::cli
+
+#endif  // DEMSVC_CLIENT_FORMAT_H_

@@ -1,0 +1,77 @@
+// demctl: the command-line client of the DEM service. It talks to demd only through the API
+// in proto/dem/v1. Commands live in one table (Commands()).
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "client/cli.h"
+#include "client/commands.h"
+
+namespace dem::cli {
+
+const std::vector<Command>& Commands() {
+  static const std::vector<Command> table = {
+      {"submit", "queue one flume case (--slope DEG --stone PCT)", kSubmitUsage, Submit},
+      {"sweep", "queue slopes x stone contents x replicates", kSweepUsage, SubmitSweep},
+      {"list", "list cases or sweeps", kListUsage, List},
+      {"status", "show a case or a sweep", kStatusUsage, Status},
+      {"watch", "follow a case or sweep live until it ends", kWatchUsage, Watch},
+      {"results", "deposit characteristics of a case, or a sweep's table and statistics",
+       kResultsUsage, Results},
+      {"fetch", "download a case's (or sweep's) files", kFetchUsage, Fetch},
+      {"cancel", "cancel a case or a sweep", kCancelUsage, Cancel},
+      {"health", "is demd serving?", kHealthUsage, Health},
+  };
+  return table;
+}
+
+}  // namespace dem::cli
+
+namespace {
+
+void PrintUsage(FILE* f) {
+  std::fprintf(f,
+               "usage: demctl COMMAND [ARGS...]\n"
+               "       demctl COMMAND --help\n"
+               "\n"
+               "The client of demd, the DEM flume service (docs/service.md).\n"
+               "\n"
+               "commands:\n");
+  for (const dem::cli::Command& c : dem::cli::Commands())
+    std::fprintf(f, "  %-8s %s\n", c.name, c.summary);
+  std::fprintf(f,
+               "\n"
+               "connection (every command): --server HOST:PORT or $DEMCTL_SERVER (default\n"
+               "127.0.0.1:50051), --token T or $DEMCTL_TOKEN, --tls-ca FILE or $DEMCTL_TLS_CA.\n"
+               "\n"
+               "exit status: 0 ok; 1 the case or sweep failed or was cancelled (health: not\n"
+               "serving); 2 bad command line; 3 demd unreachable; 4 token missing, unknown or\n"
+               "of the wrong role; 5 not found; 6 request rejected (the message names the\n"
+               "field); 7 other errors\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    std::fprintf(stderr, "demctl: missing COMMAND\n\n");
+    PrintUsage(stderr);
+    return dem::cli::kUsage;
+  }
+  const std::string name = argv[1];
+  if (name == "-h" || name == "--help" || name == "help") {
+    PrintUsage(stdout);
+    return dem::cli::kOk;
+  }
+  for (const dem::cli::Command& c : dem::cli::Commands()) {
+    if (name == c.name) {
+      std::vector<std::string> args(argv + 2, argv + argc);
+      for (std::string& a : args)
+        if (a == "-h") a = "--help";
+      return c.run(args);
+    }
+  }
+  std::fprintf(stderr, "demctl: unknown command '%s'\n\n", name.c_str());
+  PrintUsage(stderr);
+  return dem::cli::kUsage;
+}

@@ -1,0 +1,40 @@
+// Between the store's records and the API's messages, and the one Status -> grpc::Status
+// conversion. Proto types stop here and in the service files.
+#ifndef DEMSVC_SERVER_CONVERT_H_
+#define DEMSVC_SERVER_CONVERT_H_
+
+#include <grpcpp/support/status.h>
+
+#include <string>
+
+#include "dem/v1/job.pb.h"
+#include "server/job_store.h"
+#include "worker/engine/status.h"
+
+// In handlers: return a non-OK grpc::Status, or bind `lhs` to a Result's value.
+#define DEM_GRPC_RETURN_IF_ERROR(expr)           \
+  do {                                           \
+    const grpc::Status dem_gs_ = (expr);         \
+    if (!dem_gs_.ok()) return dem_gs_;           \
+  } while (0)
+
+#define DEM_GRPC_ASSIGN(lhs, expr)                          \
+  auto lhs##_result = (expr);                               \
+  if (!lhs##_result.ok()) return ToGrpcStatus(lhs##_result.status()); \
+  auto& lhs = *lhs##_result
+
+namespace dem::server {
+
+grpc::Status ToGrpcStatus(const Status& s);
+
+// "c-17" -> 17 (prefix 'c'), "s-3" -> 3 (prefix 's'); InvalidArgument naming `field`.
+Result<int64_t> ParseId(const std::string& text, char prefix, const std::string& field);
+std::string CaseId(int64_t id);   // "c-17"
+std::string SweepId(int64_t id);  // "s-3"
+
+v1::Case ToProto(const CaseRecord& c);
+v1::Sweep ToProto(const SweepRecord& s);
+
+}  // namespace dem::server
+
+#endif  // DEMSVC_SERVER_CONVERT_H_

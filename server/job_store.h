@@ -1,0 +1,133 @@
+// JobStore: demd's durable state (sweeps, cases, leases, progress history, results, artifact
+// records) behind one interface, so the RPC layer never sees SQL.
+//
+// Specs, progress and results are kept as opaque serialized messages (the proto's bytes): the
+// store indexes the few fields it needs (state, sweep, coordinates) and never parses the rest.
+// Times are Unix milliseconds, passed in by the caller (an injected clock). Every method is
+// thread-safe; every write is one transaction, durable when the method returns.
+#ifndef DEMSVC_SERVER_JOB_STORE_H_
+#define DEMSVC_SERVER_JOB_STORE_H_
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "worker/engine/status.h"
+
+namespace dem::server {
+
+// Numbering matches dem.v1.JobState.
+enum class CaseState { kQueued = 1, kRunning = 2, kSucceeded = 3, kFailed = 4, kCancelled = 5 };
+const char* CaseStateName(CaseState s);  // "queued", "running", ...
+bool IsFinal(CaseState s);
+
+struct NewCase {
+  std::string spec;  // serialized dem.v1.CaseSpec
+  double slope_deg = 0, stone_pct = 0;
+  int replicate = 0;
+};
+
+struct CaseRecord {
+  int64_t id = 0;
+  int64_t sweep_id = 0;  // 0: submitted alone
+  std::string spec;
+  double slope_deg = 0, stone_pct = 0;
+  int replicate = 0;
+  CaseState state = CaseState::kQueued;
+  int attempts = 0;
+  std::string worker_id, lease_id, error;
+  bool cancel_requested = false;
+  int64_t created_ms = 0, started_ms = 0, finished_ms = 0, deadline_ms = 0;
+  std::string progress;  // serialized dem.v1.Progress, the latest ("" before the first)
+};
+
+struct SweepRecord {
+  int64_t id = 0;
+  std::string spec;  // serialized dem.v1.SweepSpec
+  int64_t created_ms = 0;
+  int counts[6] = {0, 0, 0, 0, 0, 0};  // by CaseState value; [0] = total
+};
+
+struct SubmitOutcome {
+  int64_t id = 0;
+  bool existed = false;  // the idempotency key was used before: nothing was added
+  std::vector<int64_t> case_ids;
+};
+
+struct CaseFilter {
+  int64_t sweep_id = 0;                 // 0: any
+  std::optional<CaseState> state;       // unset: any
+};
+
+struct ArtifactRecord {
+  std::string name;
+  int64_t size_bytes = 0;
+  std::string sha256;
+};
+
+struct ProgressPoint {
+  int64_t at_ms = 0;
+  std::string progress;  // serialized dem.v1.Progress
+};
+
+// What a renewal found.
+struct RenewOutcome {
+  bool lost = false;             // the lease is not (or no longer) this one
+  bool cancel_requested = false;
+  int64_t deadline_ms = 0;
+};
+
+class JobStore {
+ public:
+  virtual ~JobStore() = default;
+
+  // Adds a case (or a sweep with its cases) in one transaction. A non-empty idempotency key
+  // that was seen before returns the earlier submission with existed = true.
+  virtual Result<SubmitOutcome> AddCase(const NewCase& c, const std::string& key, int64_t now) = 0;
+  virtual Result<SubmitOutcome> AddSweep(const std::string& spec, const std::vector<NewCase>& cases,
+                                         const std::string& key, int64_t now) = 0;
+
+  virtual Result<CaseRecord> GetCase(int64_t id) = 0;      // NotFound naming the id
+  virtual Result<SweepRecord> GetSweep(int64_t id) = 0;
+  // Cases with id > after_id in id order, at most `limit`.
+  virtual Result<std::vector<CaseRecord>> ListCases(const CaseFilter& f, int64_t after_id,
+                                                    int limit) = 0;
+  virtual Result<std::vector<SweepRecord>> ListSweeps(int64_t after_id, int limit) = 0;
+
+  // Leases the oldest queued case to `worker_id` until now + duration (attempts + 1);
+  // nullopt when the queue is empty.
+  virtual Result<std::optional<CaseRecord>> LeaseNext(const std::string& worker_id, int64_t now,
+                                                      int64_t duration_ms) = 0;
+  // Stores the latest progress and extends the lease; appends to the history when
+  // `keep_in_history`.
+  virtual Result<RenewOutcome> Renew(int64_t case_id, const std::string& lease_id,
+                                     const std::string& progress, bool keep_in_history,
+                                     int64_t now, int64_t duration_ms) = 0;
+  // FailedPrecondition "lease lost" unless `lease_id` holds the case.
+  virtual Status CheckLease(int64_t case_id, const std::string& lease_id) = 0;
+  virtual Status PutArtifact(int64_t case_id, const std::string& lease_id,
+                             const ArtifactRecord& a) = 0;
+  virtual Result<std::vector<ArtifactRecord>> ListArtifacts(int64_t case_id) = 0;
+  // Stores the result and marks the case succeeded, if the lease still holds it.
+  virtual Status Complete(int64_t case_id, const std::string& lease_id, const std::string& result,
+                          int64_t now) = 0;
+  virtual Result<std::string> GetResult(int64_t case_id) = 0;  // NotFound before success
+  // Ends a lease with a failure. Permanent (or cancel requested, or attempts >= max_attempts):
+  // the case ends (failed or cancelled); otherwise it is queued again.
+  virtual Result<CaseRecord> Fail(int64_t case_id, const std::string& lease_id,
+                                  const std::string& reason, bool permanent, int max_attempts,
+                                  int64_t now) = 0;
+  // Returns every running case whose deadline has passed to the queue (or fails it after
+  // max_attempts); returns the cases it changed, as they are now.
+  virtual Result<std::vector<CaseRecord>> ExpireLeases(int64_t now, int max_attempts) = 0;
+  // Cancels a case or each unfinished case of a sweep: queued ones at once, running ones by
+  // setting cancel_requested. Returns the cases it touched.
+  virtual Result<std::vector<CaseRecord>> CancelCase(int64_t case_id, int64_t now) = 0;
+  virtual Result<std::vector<CaseRecord>> CancelSweep(int64_t sweep_id, int64_t now) = 0;
+  virtual Result<std::vector<ProgressPoint>> ProgressHistory(int64_t case_id) = 0;
+};
+
+}  // namespace dem::server
+
+#endif  // DEMSVC_SERVER_JOB_STORE_H_

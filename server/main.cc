@@ -1,0 +1,285 @@
+// demd: the DEM service's server. Queues cases and sweeps durably in SQLite, leases them to
+// workers, fans out their progress and keeps their results and artifacts (DESIGN §2, §5).
+//
+// Exit codes: 0 clean shutdown, 1 runtime failure, 2 bad flags or configuration.
+#include <fcntl.h>
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <signal.h>
+#include <spdlog/spdlog.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include "server/backend.h"
+#include "server/convert.h"
+#include "server/job_service.h"
+#include "server/local_workers.h"
+#include "server/sqlite_job_store.h"
+#include "server/worker_service.h"
+
+namespace {
+
+constexpr char kUsage[] =
+    "usage: demd [options]\n"
+    "\n"
+    "The DEM service: clients submit flume cases and sweeps (demctl), workers lease and run\n"
+    "them (dem-worker serve), demd keeps everything in an SQLite database under --data.\n"
+    "\n"
+    "options:\n"
+    "  --listen HOST:PORT     address to serve on (default 127.0.0.1:50051; loopback only\n"
+    "                         unless told otherwise, e.g. 0.0.0.0:50051)\n"
+    "  --data DIR             database and artifacts (default ./demd-data; created)\n"
+    "  --local-workers N      start and supervise N dem-worker processes (default 0)\n"
+    "  --worker-threads T     OpenMP threads of each local worker (default 1)\n"
+    "  --worker-binary PATH   dem-worker to start (default: beside demd, or on PATH)\n"
+    "  --tokens FILE          bearer tokens, one role:token a line (roles client, worker,\n"
+    "                         admin); or the same lines in $DEMD_TOKENS. Without tokens\n"
+    "                         every call is allowed (fine on loopback, not on a network)\n"
+    "  --tls-cert FILE        serve TLS with this certificate chain (PEM) ...\n"
+    "  --tls-key FILE         ... and this private key (PEM)\n"
+    "  --lease-seconds S      a lease lasts S seconds unless renewed (default 30)\n"
+    "  --max-attempts N       leases a case gets before it fails (default 3)\n"
+    "  --log-level LEVEL      trace, debug, info (default), warn, error\n"
+    "  -h, --help             show this help\n"
+    "\n"
+    "SIGTERM or SIGINT: stop leasing, stop local workers (they hand their cases back), let\n"
+    "calls finish, close the database.\n";
+
+struct Flags {
+  std::string listen = "127.0.0.1:50051";
+  std::string data = "demd-data";
+  int local_workers = 0;
+  int worker_threads = 1;
+  std::string worker_binary;
+  std::string tokens_file;
+  std::string tls_cert, tls_key;
+  double lease_seconds = 30;
+  int max_attempts = 3;
+  std::string log_level = "info";
+};
+
+int Die(const std::string& msg, int code) {
+  std::fprintf(stderr, "demd: %s\n", msg.c_str());
+  return code;
+}
+
+bool ReadFile(const std::string& path, std::string* out) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return false;
+  std::ostringstream s;
+  s << in.rdbuf();
+  *out = s.str();
+  return true;
+}
+
+// Returns "" or an error message.
+std::string ParseFlags(int argc, char** argv, Flags* f, bool* help) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "-h" || a == "--help") {
+      *help = true;
+      return "";
+    }
+    if (i + 1 >= argc) return a.rfind("--", 0) == 0 ? a + " needs a value" : "unknown argument " + a;
+    const std::string v = argv[++i];
+    auto to_int = [&](int lo, int* out) -> std::string {
+      char* end = nullptr;
+      const long n = std::strtol(v.c_str(), &end, 10);
+      if (*end != '\0' || n < lo || n > 1000000)
+        return a + " = \"" + v + "\": expected an integer >= " + std::to_string(lo);
+      *out = static_cast<int>(n);
+      return "";
+    };
+    std::string err;
+    if (a == "--listen") f->listen = v;
+    else if (a == "--data") f->data = v;
+    else if (a == "--local-workers") err = to_int(0, &f->local_workers);
+    else if (a == "--worker-threads") err = to_int(0, &f->worker_threads);
+    else if (a == "--worker-binary") f->worker_binary = v;
+    else if (a == "--tokens") f->tokens_file = v;
+    else if (a == "--tls-cert") f->tls_cert = v;
+    else if (a == "--tls-key") f->tls_key = v;
+    else if (a == "--max-attempts") err = to_int(1, &f->max_attempts);
+    else if (a == "--log-level") f->log_level = v;
+    else if (a == "--lease-seconds") {
+      char* end = nullptr;
+      f->lease_seconds = std::strtod(v.c_str(), &end);
+      if (*end != '\0' || !(f->lease_seconds >= 1 && f->lease_seconds <= 3600))
+        err = "--lease-seconds = \"" + v + "\": expected seconds in [1, 3600]";
+    } else {
+      return "unknown option " + a;
+    }
+    if (!err.empty()) return err;
+  }
+  if (f->tls_cert.empty() != f->tls_key.empty()) return "--tls-cert and --tls-key go together";
+  return "";
+}
+
+std::string Hostname() {
+  char buf[256] = {0};
+  gethostname(buf, sizeof buf - 1);
+  return buf;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace dem::server;
+  Flags flags;
+  bool help = false;
+  if (std::string err = ParseFlags(argc, argv, &flags, &help); !err.empty())
+    return Die(err + "\n\n" + kUsage, 2);
+  if (help) {
+    std::fputs(kUsage, stdout);
+    return 0;
+  }
+  spdlog::set_level(spdlog::level::from_str(flags.log_level));
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ demd: %v");
+
+  // Signals go to one thread, which starts the shutdown.
+  sigset_t signals;
+  sigemptyset(&signals);
+  sigaddset(&signals, SIGTERM);
+  sigaddset(&signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &signals, nullptr);
+  signal(SIGPIPE, SIG_IGN);
+
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  fs::create_directories(fs::path(flags.data) / "artifacts", ec);
+  if (ec) return Die(flags.data + ": cannot create: " + ec.message(), 2);
+  // One demd per data directory: a second one would hand out the same leases.
+  const std::string lock_path = (fs::path(flags.data) / "demd.lock").string();
+  const int lock_fd = open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+  if (lock_fd < 0 || flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
+    return Die(flags.data + " is in use by another demd (" + lock_path + " is locked)", 2);
+
+  TokenTable tokens;
+  std::string token_text, token_source;
+  if (!flags.tokens_file.empty()) {
+    if (!ReadFile(flags.tokens_file, &token_text))
+      return Die("--tokens " + flags.tokens_file + ": cannot read", 2);
+    token_source = flags.tokens_file;
+  } else if (const char* env = std::getenv("DEMD_TOKENS")) {
+    token_text = env;
+    for (char& c : token_text)
+      if (c == ',') c = '\n';
+    token_source = "DEMD_TOKENS";
+  }
+  if (!token_text.empty()) {
+    dem::Result<TokenTable> parsed = TokenTable::Parse(token_text, token_source);
+    if (!parsed.ok()) return Die(parsed.status().message(), 2);
+    tokens = *parsed;
+  }
+
+  const std::string db_path = (fs::path(flags.data) / "demd.sqlite").string();
+  dem::Result<std::unique_ptr<SqliteJobStore>> store = SqliteJobStore::Open(db_path);
+  if (!store.ok()) return Die(store.status().message(), 1);
+  ArtifactStore artifacts((fs::path(flags.data) / "artifacts").string());
+  ProgressHub hub;
+  Backend backend;
+  backend.store = store->get();
+  backend.artifacts = &artifacts;
+  backend.hub = &hub;
+  backend.tokens = &tokens;
+  backend.now_ms = SystemNowMs;
+  backend.options.lease_ms = static_cast<int64_t>(flags.lease_seconds * 1000);
+  backend.options.max_attempts = flags.max_attempts;
+
+  // Local workers need a worker token when tokens are on: make one for them.
+  std::string local_token;
+  if (!tokens.empty() && flags.local_workers > 0) {
+    std::ifstream urandom("/dev/urandom", std::ios::binary);
+    unsigned char raw[24];
+    urandom.read(reinterpret_cast<char*>(raw), sizeof raw);
+    for (unsigned char c : raw) local_token += "0123456789abcdef"[c & 15];
+    tokens.Add(Role::kWorker, local_token);
+  }
+
+  JobServiceImpl jobs(&backend);
+  WorkerServiceImpl workers(&backend);
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
+  if (!flags.tls_cert.empty()) {
+    grpc::SslServerCredentialsOptions ssl;
+    grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+    if (!ReadFile(flags.tls_key, &pair.private_key))
+      return Die("--tls-key " + flags.tls_key + ": cannot read", 2);
+    if (!ReadFile(flags.tls_cert, &pair.cert_chain))
+      return Die("--tls-cert " + flags.tls_cert + ": cannot read", 2);
+    ssl.pem_key_cert_pairs.push_back(pair);
+    creds = grpc::SslServerCredentials(ssl);
+  }
+  int port = 0;
+  builder.AddListeningPort(flags.listen, creds, &port);
+  builder.SetMaxReceiveMessageSize(16 << 20);
+  builder.RegisterService(&jobs);
+  builder.RegisterService(&workers);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (server == nullptr || port == 0)
+    return Die("cannot listen on " + flags.listen + " (in use, or not an address of this host)",
+               1);
+  const std::string host = flags.listen.substr(0, flags.listen.rfind(':'));
+  spdlog::info("listening on {}:{} ({}), data in {}, schema v{}, {}", host, port,
+               flags.tls_cert.empty() ? "plaintext" : "TLS", flags.data,
+               SqliteJobStore::SchemaVersion(),
+               tokens.empty() ? "no tokens: every call allowed" : "tokens required");
+
+  // Expired leases go back to the queue.
+  std::atomic<bool> stopping{false};
+  std::thread reaper([&] {
+    while (!stopping) {
+      dem::Result<std::vector<CaseRecord>> expired =
+          backend.store->ExpireLeases(backend.now_ms(), backend.options.max_attempts);
+      if (!expired.ok()) {
+        spdlog::error("expiring leases: {}", expired.status().message());
+      } else {
+        for (const CaseRecord& c : *expired) {
+          spdlog::warn("case {} {}: {}", CaseId(c.id), CaseStateName(c.state), c.error);
+          hub.Notify(c.id, c.sweep_id);
+        }
+        if (!expired->empty()) backend.work.Notify();
+      }
+      for (int i = 0; i < 10 && !stopping; ++i)
+        std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    }
+  });
+
+  LocalWorkerOptions lw;
+  lw.binary = flags.worker_binary.empty() ? DefaultWorkerBinary() : flags.worker_binary;
+  const std::string connect_host = (host == "0.0.0.0" || host == "[::]") ? "127.0.0.1" : host;
+  lw.args = {"serve", "--server", connect_host + ":" + std::to_string(port), "--threads",
+             std::to_string(flags.worker_threads), "--id",
+             "local-{i}@" + Hostname(), "--work",
+             (fs::path(flags.data) / "work" / "local-{i}").string()};
+  if (!flags.tls_cert.empty()) {
+    lw.args.push_back("--tls-ca");
+    lw.args.push_back(flags.tls_cert);
+  }
+  lw.token = local_token;
+  lw.count = flags.local_workers;
+  LocalWorkers local(lw);
+  local.Start();
+
+  int sig = 0;
+  sigwait(&signals, &sig);
+  spdlog::info("received {}: shutting down", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  backend.draining = true;
+  server->GetHealthCheckService()->SetServingStatus(false);
+  local.Stop(std::chrono::seconds(15));  // they hand their cases back first
+  hub.Shutdown();
+  server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
+  stopping = true;
+  reaper.join();
+  spdlog::info("stopped");
+  return 0;
+}

@@ -1,0 +1,30 @@
+// Request validation for demd: every field a client sends is checked here before anything is
+// stored. Messages name the field by its path in the request (e.g. "spec.overrides.
+// restitution") and the allowed range. Override ranges come from the flume's own parameter
+// table (worker/scenario/flume_params), so demd and the worker agree on what is valid.
+#ifndef DEMSVC_SERVER_VALIDATE_H_
+#define DEMSVC_SERVER_VALIDATE_H_
+
+#include <string>
+
+#include "dem/v1/case.pb.h"
+#include "worker/engine/status.h"
+
+namespace dem::server {
+
+inline constexpr int kMaxSweepCases = 10000;
+inline constexpr int kMaxListValues = 64;
+inline constexpr int kMaxReplicates = 100;
+inline constexpr size_t kMaxKeyLength = 128;
+
+// `path` prefixes field names in messages ("spec", "spec.base").
+Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_coordinates);
+Status ValidateSweep(const v1::SweepSpec& s, const std::string& path);
+Status ValidateIdempotencyKey(const std::string& key);
+
+// The preset's name with the default applied ("" -> "quick").
+std::string PresetOrDefault(const v1::CaseSpec& c);
+
+}  // namespace dem::server
+
+#endif  // DEMSVC_SERVER_VALIDATE_H_

@@ -1,0 +1,145 @@
+#include "server/worker_service.h"
+
+#include <spdlog/spdlog.h>
+
+#include <thread>
+
+#include "server/convert.h"
+
+namespace dem::server {
+namespace {
+
+constexpr double kMaxLeaseWaitS = 30;
+constexpr size_t kMaxChunkBytes = (1 << 20) + 1024;
+constexpr int64_t kMaxArtifactBytes = int64_t{4} << 30;
+
+Status CheckWorkerId(const std::string& id) {
+  if (id.empty() || id.size() > 200)
+    return Status::InvalidArgument("worker_id must be 1-200 characters, got " +
+                                   std::to_string(id.size()));
+  return Status::Ok();
+}
+
+}  // namespace
+
+grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseRequest* req,
+                                      v1::LeaseResponse* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(CheckWorkerId(req->worker_id())));
+  if (!(req->wait_s() >= 0 && req->wait_s() <= kMaxLeaseWaitS))
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "wait_s = " + std::to_string(req->wait_s()) + " is out of range; allowed [0, 30] s"};
+  const auto deadline = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(static_cast<int64_t>(req->wait_s() * 1000));
+  uint64_t seen = b_->work.generation();
+  while (true) {
+    if (b_->draining) return {grpc::StatusCode::UNAVAILABLE, "demd is shutting down"};
+    DEM_GRPC_ASSIGN(leased, b_->store->LeaseNext(req->worker_id(), b_->now_ms(),
+                                                 b_->options.lease_ms));
+    if (leased.has_value()) {
+      const CaseRecord& c = *leased;
+      resp->set_case_id(CaseId(c.id));
+      resp->set_lease_id(c.lease_id);
+      resp->mutable_spec()->ParseFromString(c.spec);
+      resp->set_deadline_unix_ms(c.deadline_ms);
+      resp->set_attempt(c.attempts);
+      spdlog::info("case {} running: leased to {} (attempt {})", CaseId(c.id), c.worker_id,
+                   c.attempts);
+      b_->hub->Notify(c.id, c.sweep_id);
+      return grpc::Status::OK;
+    }
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline || ctx->IsCancelled())
+      return {grpc::StatusCode::NOT_FOUND, "no queued case"};
+    // A submission or requeue wakes us; the timeout also catches leases expiring elsewhere.
+    b_->work.Wait(&seen, std::min(std::chrono::duration_cast<std::chrono::milliseconds>(
+                                      deadline - now),
+                                  std::chrono::milliseconds(1000)));
+  }
+}
+
+grpc::Status WorkerServiceImpl::StreamProgress(
+    grpc::ServerContext* ctx,
+    grpc::ServerReaderWriter<v1::ProgressReply, v1::ProgressReport>* stream) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+  v1::ProgressReport report;
+  int64_t last_history_ms = 0;
+  std::string last_lease;
+  while (stream->Read(&report)) {
+    DEM_GRPC_ASSIGN(id, ParseId(report.case_id(), 'c', "case_id"));
+    const int64_t now = b_->now_ms();
+    if (report.lease_id() != last_lease) {
+      last_lease = report.lease_id();
+      last_history_ms = 0;
+    }
+    v1::Progress p = report.progress();
+    p.set_reported_unix_ms(now);
+    const bool keep = now - last_history_ms >= b_->options.history_interval_ms;
+    DEM_GRPC_ASSIGN(renewed, b_->store->Renew(id, report.lease_id(), p.SerializeAsString(), keep,
+                                              now, b_->options.lease_ms));
+    if (keep && !renewed.lost) last_history_ms = now;
+    v1::ProgressReply reply;
+    reply.set_cancel(renewed.cancel_requested);
+    reply.set_lease_lost(renewed.lost);
+    reply.set_deadline_unix_ms(renewed.deadline_ms);
+    if (!renewed.lost) {
+      DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
+      b_->hub->Notify(id, rec.sweep_id);
+    }
+    if (!stream->Write(reply)) break;
+  }
+  return grpc::Status::OK;
+}
+
+grpc::Status WorkerServiceImpl::UploadArtifact(grpc::ServerContext* ctx,
+                                               grpc::ServerReader<v1::UploadChunk>* reader,
+                                               v1::UploadReply* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+  v1::UploadChunk chunk;
+  if (!reader->Read(&chunk))
+    return {grpc::StatusCode::INVALID_ARGUMENT, "an upload needs at least one chunk"};
+  DEM_GRPC_ASSIGN(id, ParseId(chunk.case_id(), 'c', "case_id"));
+  const std::string lease = chunk.lease_id();
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->CheckLease(id, lease)));
+  DEM_GRPC_ASSIGN(writer, b_->artifacts->Create(id, chunk.name()));
+  do {
+    if (chunk.data().size() > kMaxChunkBytes)
+      return {grpc::StatusCode::INVALID_ARGUMENT, "data: chunks must be at most 1 MiB"};
+    DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(writer->Append(chunk.data())));
+  } while (reader->Read(&chunk));
+  DEM_GRPC_ASSIGN(record, writer->Finish());
+  if (record.size_bytes > kMaxArtifactBytes)
+    return {grpc::StatusCode::INVALID_ARGUMENT, "an artifact must be at most 4 GiB"};
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->PutArtifact(id, lease, record)));
+  resp->set_size_bytes(record.size_bytes);
+  resp->set_sha256(record.sha256);
+  return grpc::Status::OK;
+}
+
+grpc::Status WorkerServiceImpl::Complete(grpc::ServerContext* ctx, const v1::CompleteRequest* req,
+                                         v1::CompleteReply* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+  DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(
+      b_->store->Complete(id, req->lease_id(), req->result().SerializeAsString(), b_->now_ms())));
+  DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
+  spdlog::info("case {} succeeded on {} (attempt {}): runout {:.3f} m, stop {}", CaseId(id),
+               rec.worker_id, rec.attempts, req->result().runout_m(), req->result().stop_reason());
+  b_->hub->Notify(id, rec.sweep_id);
+  return grpc::Status::OK;
+}
+
+grpc::Status WorkerServiceImpl::Fail(grpc::ServerContext* ctx, const v1::FailRequest* req,
+                                     v1::FailReply* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+  DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
+  const std::string reason = req->reason().substr(0, 2000);
+  DEM_GRPC_ASSIGN(rec, b_->store->Fail(id, req->lease_id(), reason.empty() ? "failed" : reason,
+                                       req->permanent(), b_->options.max_attempts, b_->now_ms()));
+  spdlog::info("case {} {}: {}", CaseId(id), CaseStateName(rec.state), rec.error);
+  b_->hub->Notify(id, rec.sweep_id);
+  if (rec.state == CaseState::kQueued) b_->work.Notify();
+  return grpc::Status::OK;
+}
+
+}  // namespace dem::server

@@ -1,0 +1,364 @@
+#include "worker/serve/agent.h"
+
+#include <grpcpp/grpcpp.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <filesystem>
+#include <fstream>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "dem/v1/worker_service.grpc.pb.h"
+#include "worker/scenario/case_runner.h"
+#include "worker/serve/result_proto.h"
+
+namespace dem::serve {
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+constexpr double kLeaseWaitS = 5;
+constexpr size_t kChunkBytes = 1 << 20;
+
+bool Retryable(const grpc::Status& s) {
+  return s.error_code() == grpc::StatusCode::UNAVAILABLE ||
+         s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED ||
+         s.error_code() == grpc::StatusCode::INTERNAL ||
+         s.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
+         s.error_code() == grpc::StatusCode::UNKNOWN;
+}
+
+bool AuthError(const grpc::Status& s) {
+  return s.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
+         s.error_code() == grpc::StatusCode::PERMISSION_DENIED;
+}
+
+class Agent {
+ public:
+  explicit Agent(const AgentOptions& o) : o_(o) {}
+  int Run();
+
+ private:
+  bool Stopping() const { return o_.stop != nullptr && o_.stop->load(); }
+  void Context(grpc::ClientContext* ctx, double timeout_s) const {
+    if (!o_.token.empty()) ctx->AddMetadata("authorization", "Bearer " + o_.token);
+    ctx->set_deadline(std::chrono::system_clock::now() +
+                      std::chrono::milliseconds(static_cast<int64_t>(timeout_s * 1000)));
+  }
+  // Sleeps for the backoff (interrupted by a stop) and doubles it up to 10 s.
+  void Backoff(double* s) const {
+    const auto until = Clock::now() + std::chrono::milliseconds(static_cast<int64_t>(*s * 1000));
+    while (Clock::now() < until && !Stopping())
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    *s = std::min(10.0, *s * 2);
+  }
+  // Repeats `call` while demd is unreachable, for at most `patience_s` once stopping.
+  grpc::Status WithRetry(const std::function<grpc::Status()>& call, const char* what);
+  void RunLeased(const v1::LeaseResponse& lease);
+  void Heartbeat(const v1::LeaseResponse& lease);
+  grpc::Status Upload(const v1::LeaseResponse& lease, const fs::path& dir);
+
+  AgentOptions o_;
+  std::unique_ptr<v1::WorkerService::Stub> stub_;
+  std::string id_;
+
+  // Shared between the case and its heartbeat.
+  std::mutex mu_;
+  std::condition_variable cv_;
+  v1::Progress progress_;
+  bool case_done_ = false;
+  std::atomic<bool> cancel_{false}, lost_{false};
+};
+
+grpc::Status Agent::WithRetry(const std::function<grpc::Status()>& call, const char* what) {
+  double backoff = 0.5;
+  const auto give_up = Clock::now() + std::chrono::seconds(10);
+  while (true) {
+    grpc::Status s = call();
+    if (s.ok() || !Retryable(s)) return s;
+    if (Stopping() && Clock::now() > give_up) return s;
+    spdlog::warn("{}: {} ({}); retrying in {:.1f} s", what, s.error_message(),
+                 static_cast<int>(s.error_code()), backoff);
+    Backoff(&backoff);
+  }
+}
+
+void Agent::Heartbeat(const v1::LeaseResponse& lease) {
+  double backoff = 0.5;
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!case_done_ && !lost_) {
+    lock.unlock();
+    grpc::ClientContext ctx;
+    if (!o_.token.empty()) ctx.AddMetadata("authorization", "Bearer " + o_.token);
+    auto stream = stub_->StreamProgress(&ctx);
+    bool broken = false;
+    lock.lock();
+    while (!case_done_ && !lost_ && !broken) {
+      v1::ProgressReport report;
+      report.set_case_id(lease.case_id());
+      report.set_lease_id(lease.lease_id());
+      *report.mutable_progress() = progress_;
+      lock.unlock();
+      v1::ProgressReply reply;
+      if (!stream->Write(report) || !stream->Read(&reply)) {
+        broken = true;
+      } else {
+        backoff = 0.5;
+        if (reply.cancel() && !cancel_) {
+          spdlog::info("case {}: cancel requested", lease.case_id());
+          cancel_ = true;
+        }
+        if (reply.lease_lost()) {
+          spdlog::warn("case {}: lease lost (expired or re-leased); dropping the case",
+                       lease.case_id());
+          lost_ = true;
+        }
+      }
+      lock.lock();
+      if (!broken) cv_.wait_for(lock, std::chrono::seconds(1), [&] { return case_done_; });
+    }
+    lock.unlock();
+    stream->WritesDone();
+    const grpc::Status s = stream->Finish();
+    if (broken) {
+      spdlog::warn("case {}: progress stream to {} broke ({}); reconnecting in {:.1f} s",
+                   lease.case_id(), o_.server, s.ok() ? "closed" : s.error_message(), backoff);
+      Backoff(&backoff);
+    }
+    lock.lock();
+  }
+}
+
+grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files.push_back(e.path());
+  }
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    const std::string name = fs::relative(f, dir).string();
+    grpc::Status s = WithRetry(
+        [&]() -> grpc::Status {
+          grpc::ClientContext ctx;
+          Context(&ctx, 600);
+          v1::UploadReply reply;
+          auto writer = stub_->UploadArtifact(&ctx, &reply);
+          std::ifstream in(f, std::ios::binary);
+          std::string buf(kChunkBytes, '\0');
+          bool first = true;
+          do {
+            in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
+            v1::UploadChunk chunk;
+            if (first) {
+              chunk.set_case_id(lease.case_id());
+              chunk.set_lease_id(lease.lease_id());
+              chunk.set_name(name);
+            }
+            first = false;
+            chunk.set_data(buf.data(), static_cast<size_t>(in.gcount()));
+            if (!writer->Write(chunk)) break;
+          } while (in);
+          writer->WritesDone();
+          return writer->Finish();
+        },
+        "upload");
+    if (!s.ok()) return s;
+  }
+  spdlog::info("case {}: uploaded {} files", lease.case_id(), files.size());
+  return grpc::Status::OK;
+}
+
+void Agent::RunLeased(const v1::LeaseResponse& lease) {
+  const scenario::CaseSpec spec = FromProto(lease.spec());
+  spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
+               lease.case_id(), lease.attempt(), spec.slope_deg, spec.stone_pct, spec.replicate,
+               spec.preset);
+  const fs::path dir =
+      fs::path(o_.work_dir) / (lease.case_id() + "-a" + std::to_string(lease.attempt()));
+  std::error_code ec;
+  fs::remove_all(dir, ec);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    progress_ = v1::Progress();
+    progress_.set_phase("starting");
+    case_done_ = false;
+  }
+  cancel_ = false;
+  lost_ = false;
+  std::thread heartbeat([&] { Heartbeat(lease); });
+
+  Result<scenario::FlumeParams> params = spec.Params();
+  const double total_cap =
+      params.ok() ? params->settle_max_time_s + params->max_run_time_s : 1.0;
+  const double settle_cap = params.ok() ? params->settle_max_time_s : 0.0;
+  const auto started = Clock::now();
+  scenario::CaseRunOptions ro;
+  ro.out_dir = dir.string();
+  ro.threads = o_.threads;
+  ro.progress = nullptr;
+  ro.cancelled = [&] { return cancel_ || lost_ || Stopping(); };
+  ro.on_progress = [&](const scene::RunProgress& p) {
+    const bool run = std::string(p.stage) == "run";
+    const double done = run ? settle_cap + p.time : p.time;
+    std::lock_guard<std::mutex> lock(mu_);
+    progress_.set_phase(run ? "running" : "settling");
+    progress_.set_step(p.step);
+    progress_.set_sim_time_s(p.time);
+    progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
+    progress_.set_kinetic_energy_j(p.kinetic_energy);
+    progress_.set_percent(std::min(100.0, 100.0 * done / total_cap));
+    progress_.set_eta_s(p.sim_per_wall > 0 ? (total_cap - done) / p.sim_per_wall : -1);
+  };
+  ro.on_sample = [&](const analysis::CaseSample& s) {
+    std::lock_guard<std::mutex> lock(mu_);
+    progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
+  };
+  Result<scenario::CaseResult> r = scenario::RunCase(spec, ro);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    progress_.set_phase("uploading");
+    progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
+  }
+
+  auto fail = [&](const std::string& reason, bool permanent) {
+    grpc::Status s = WithRetry(
+        [&] {
+          grpc::ClientContext ctx;
+          Context(&ctx, 30);
+          v1::FailRequest req;
+          req.set_case_id(lease.case_id());
+          req.set_lease_id(lease.lease_id());
+          req.set_reason(reason);
+          req.set_permanent(permanent);
+          v1::FailReply reply;
+          return stub_->Fail(&ctx, req, &reply);
+        },
+        "fail");
+    if (!s.ok()) spdlog::warn("case {}: could not report the failure: {}", lease.case_id(),
+                              s.error_message());
+  };
+
+  if (lost_) {
+    // Another worker owns the case now; nothing of ours may count.
+  } else if (!r.ok()) {
+    spdlog::error("case {} failed: {}", lease.case_id(), r.status().message());
+    fail(r.status().message(), r.status().code() == Status::Code::kInvalidArgument);
+  } else if (r->stop_reason == "cancelled") {
+    if (cancel_) {
+      spdlog::info("case {}: stopped on request", lease.case_id());
+      fail("cancelled", false);
+    } else {
+      spdlog::info("case {}: handing it back (worker stopping)", lease.case_id());
+      fail("worker " + id_ + " stopped; handed back", false);
+    }
+  } else {
+    grpc::Status s = Upload(lease, dir);
+    if (s.ok()) {
+      s = WithRetry(
+          [&] {
+            grpc::ClientContext ctx;
+            Context(&ctx, 60);
+            v1::CompleteRequest req;
+            req.set_case_id(lease.case_id());
+            req.set_lease_id(lease.lease_id());
+            *req.mutable_result() = ToProto(spec, *r);
+            v1::CompleteReply reply;
+            return stub_->Complete(&ctx, req, &reply);
+          },
+          "complete");
+    }
+    if (s.ok()) {
+      spdlog::info("case {} done in {:.1f} s: runout {:.3f} m ({})", lease.case_id(),
+                   std::chrono::duration<double>(Clock::now() - started).count(),
+                   r->scalars.at("runout_m"), r->stop_reason);
+    } else if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
+      spdlog::warn("case {}: {}; result dropped", lease.case_id(), s.error_message());
+    } else {
+      spdlog::error("case {}: could not deliver the result: {}", lease.case_id(),
+                    s.error_message());
+      fail("could not deliver the result: " + s.error_message(), false);
+    }
+  }
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    case_done_ = true;
+  }
+  cv_.notify_all();
+  heartbeat.join();
+  fs::remove_all(dir, ec);
+}
+
+int Agent::Run() {
+  id_ = o_.worker_id;
+  if (id_.empty()) {
+    char host[256] = {0};
+    gethostname(host, sizeof host - 1);
+    id_ = std::string(host) + ":" + std::to_string(getpid());
+  }
+  std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
+  if (!o_.tls_ca.empty()) {
+    std::ifstream in(o_.tls_ca);
+    if (!in) {
+      spdlog::error("--tls-ca {}: cannot read", o_.tls_ca);
+      return 2;
+    }
+    std::stringstream pem;
+    pem << in.rdbuf();
+    grpc::SslCredentialsOptions ssl;
+    ssl.pem_root_certs = pem.str();
+    creds = grpc::SslCredentials(ssl);
+  }
+  grpc::ChannelArguments args;
+  args.SetMaxReceiveMessageSize(16 << 20);
+  args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
+  stub_ = v1::WorkerService::NewStub(grpc::CreateCustomChannel(o_.server, creds, args));
+  spdlog::info("worker {} serving demd at {} ({} threads per case)", id_, o_.server, o_.threads);
+
+  int done = 0;
+  double backoff = 0.5;
+  bool warned = false;
+  while (!Stopping() && (o_.max_cases == 0 || done < o_.max_cases)) {
+    grpc::ClientContext ctx;
+    Context(&ctx, kLeaseWaitS + 10);
+    v1::LeaseRequest req;
+    req.set_worker_id(id_);
+    req.set_wait_s(kLeaseWaitS);
+    v1::LeaseResponse lease;
+    const grpc::Status s = stub_->Lease(&ctx, req, &lease);
+    if (s.ok()) {
+      backoff = 0.5;
+      warned = false;
+      RunLeased(lease);
+      ++done;
+    } else if (s.error_code() == grpc::StatusCode::NOT_FOUND) {
+      backoff = 0.5;
+      warned = false;
+    } else if (AuthError(s)) {
+      spdlog::error("demd at {} refused this worker: {} (set DEM_WORKER_TOKEN to a worker token)",
+                    o_.server, s.error_message());
+      return 2;
+    } else if (Retryable(s)) {
+      if (!warned) spdlog::warn("demd at {} unreachable ({}); retrying with backoff", o_.server,
+                                s.error_message());
+      warned = true;
+      Backoff(&backoff);
+    } else {
+      spdlog::error("lease: {}", s.error_message());
+      Backoff(&backoff);
+    }
+  }
+  spdlog::info("worker {} stopping after {} cases", id_, done);
+  return 0;
+}
+
+}  // namespace
+
+int RunAgent(const AgentOptions& o) { return Agent(o).Run(); }
+
+}  // namespace dem::serve

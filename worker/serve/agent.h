@@ -1,0 +1,33 @@
+// The worker's service loop (`dem-worker serve`): lease a case from demd, run it with the flume
+// case runner, stream progress about once a second (each report renews the lease; a reply can
+// ask it to stop), upload the case's files and complete it; then lease the next. When demd is
+// unreachable it retries with backoff (0.5 s doubling to 10 s) and keeps a running case going.
+//
+// Stop (SIGTERM): a running case is stopped and handed back (Fail, not permanent) so that
+// another worker takes it; then the loop returns.
+#ifndef DEMSVC_WORKER_SERVE_AGENT_H_
+#define DEMSVC_WORKER_SERVE_AGENT_H_
+
+#include <atomic>
+#include <string>
+
+namespace dem::serve {
+
+struct AgentOptions {
+  std::string server = "127.0.0.1:50051";  // demd's address
+  std::string token;                       // worker or admin token ("" without tokens)
+  std::string tls_ca;                      // PEM roots; "" = plaintext
+  std::string worker_id;                   // "" = host:pid
+  std::string work_dir = "dem-worker-work";  // per-case output folders (removed when done)
+  int threads = 1;                         // OpenMP threads per case (0 = automatic)
+  int max_cases = 0;                       // return after this many cases (0 = no limit)
+  const std::atomic<bool>* stop = nullptr; // set asynchronously (a signal): wind down
+};
+
+// Returns the process exit code: 0 after a stop or max_cases, 2 for a configuration error
+// (bad token, unreadable CA), 1 otherwise.
+int RunAgent(const AgentOptions& o);
+
+}  // namespace dem::serve
+
+#endif  // DEMSVC_WORKER_SERVE_AGENT_H_

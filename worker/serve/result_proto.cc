@@ -1,0 +1,106 @@
+#include "worker/serve/result_proto.h"
+
+#include "worker/scenario/result_files.h"
+
+namespace dem::serve {
+
+scenario::CaseSpec FromProto(const v1::CaseSpec& p) {
+  scenario::CaseSpec c;
+  c.slope_deg = p.slope_deg();
+  c.stone_pct = p.stone_pct();
+  c.replicate = p.replicate();
+  if (!p.preset().empty()) c.preset = p.preset();
+  if (p.has_seed()) c.seed = p.seed();
+  // Overrides by field name: the proto's names are FlumeParams' names.
+  const google::protobuf::Message& o = p.overrides();
+  const google::protobuf::Reflection* r = o.GetReflection();
+  const google::protobuf::Descriptor* d = o.GetDescriptor();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const google::protobuf::FieldDescriptor* f = d->field(i);
+    if (r->HasField(o, f)) c.overrides.emplace_back(f->name(), r->GetDouble(o, f));
+  }
+  return c;
+}
+
+namespace {
+
+void SetFit(const analysis::FlankFit& f, v1::FlankFit* p) {
+  p->set_angle_deg(f.angle_deg);
+  p->set_slope(f.slope);
+  p->set_r2(f.r2);
+  p->set_points(f.points);
+  p->set_x_from_m(f.x_from);
+  p->set_x_to_m(f.x_to);
+}
+
+}  // namespace
+
+v1::DepositResult ToProto(const scenario::CaseSpec& spec, const scenario::CaseResult& r) {
+  v1::DepositResult p;
+  p.set_stop_reason(r.stop_reason);
+  p.set_settle_reason(r.settle_reason);
+  auto get = [&](const char* k) {
+    auto it = r.scalars.find(k);
+    return it == r.scalars.end() ? std::nan("") : it->second;
+  };
+  p.set_runout_m(get("runout_m"));
+  p.set_width_m(get("width_m"));
+  p.set_max_thickness_m(get("max_thickness_m"));
+  p.set_area_m2(get("area_m2"));
+  p.set_angle_pos_x_deg(get("angle_pos_x_deg"));
+  p.set_angle_neg_x_deg(get("angle_neg_x_deg"));
+  p.set_critical_distance_m(get("critical_distance_m"));
+  p.set_deposited_mass_kg(get("deposited_mass_kg"));
+  p.set_divergence_time_s(get("divergence_time_s"));
+  for (const auto& [k, v] : r.scalars) (*p.mutable_scalars())[k] = v;
+  for (const analysis::Band& b : r.deposit.bands) {
+    v1::Band* pb = p.add_bands();
+    pb->set_from_m(b.from);
+    pb->set_to_m(b.to);
+    pb->set_fine_volume_m3(b.fine_volume);
+    pb->set_coarse_volume_m3(b.coarse_volume);
+  }
+  SetFit(r.deposit.pos_x, p.mutable_fit_pos_x());
+  SetFit(r.deposit.neg_x, p.mutable_fit_neg_x());
+  for (const analysis::Point2& q : r.deposit.outline) {
+    v1::Point2* pp = p.add_outline();
+    pp->set_x_m(q.x);
+    pp->set_y_m(q.y);
+  }
+  static const char* const kPairs[] = {"ff", "cc", "fc"};
+  for (const analysis::CaseSample& s : r.series) {
+    v1::SeriesRow* row = p.add_series();
+    row->set_time_s(s.time);
+    row->set_arrived_fine_kg(s.arrived.fine);
+    row->set_arrived_coarse_kg(s.arrived.coarse);
+    row->set_ke_trans_fine_j(s.ke_trans_fine);
+    row->set_ke_rot_fine_j(s.ke_rot_fine);
+    row->set_ke_trans_coarse_j(s.ke_trans_coarse);
+    row->set_ke_rot_coarse_j(s.ke_rot_coarse);
+    for (int k = 0; k < 3; ++k) {
+      const analysis::CaseSample::Pair& q = s.pairs[k];
+      v1::PairForces* pf = row->add_pairs();
+      pf->set_pair(kPairs[k]);
+      pf->set_contacts(q.contacts);
+      pf->set_fn_x_n(q.fn[0]);
+      pf->set_fn_y_n(q.fn[1]);
+      pf->set_fn_z_n(q.fn[2]);
+      pf->set_ft_x_n(q.ft[0]);
+      pf->set_ft_y_n(q.ft[1]);
+      pf->set_ft_z_n(q.ft[2]);
+      pf->set_overlap_m(q.overlap);
+    }
+  }
+  Result<scenario::FlumeParams> params = spec.Params();
+  if (params.ok()) {
+    for (const auto& [k, v] : scenario::ParamList(*params)) (*p.mutable_params())[k] = v;
+    for (const auto& [k, v] :
+         analysis::DepositDefinitions(scenario::FlumeDepositOptions(*params)))
+      (*p.mutable_definitions())[k] = v;
+  }
+  p.set_engine_version(scenario::EngineVersion());
+  p.set_packing_seed(spec.PackingSeed());
+  return p;
+}
+
+}  // namespace dem::serve
