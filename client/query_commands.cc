@@ -19,7 +19,8 @@ namespace dem::cli {
 const char kListUsage[] =
     "usage: demctl list [--sweeps] [--sweep ID] [--state STATE] [--limit N] [--json]\n"
     "\n"
-    "Lists cases (or sweeps with --sweeps), oldest first.\n"
+    "Lists cases (or sweeps with --sweeps), oldest first; --json prints {\"cases\": [...]}\n"
+    "(or {\"sweeps\": [...]}).\n"
     "  --sweep ID     only this sweep's cases\n"
     "  --state STATE  only cases in this state: queued, running, succeeded, failed, cancelled\n"
     "  --limit N      at most N (default 1000)\n"
@@ -179,17 +180,20 @@ int List(const std::vector<std::string>& argv) {
   if (a.Has("sweeps")) {
     v1::ListSweepsRequest req;
     req.set_page_size(static_cast<int>(std::min<long>(limit, 1000)));
-    long shown = 0;
-    while (shown < limit) {
+    v1::ListSweepsResponse all;
+    while (all.sweeps_size() < limit) {
       v1::ListSweepsResponse resp;
       const grpc::Status s = c.jobs->ListSweeps(c.Context().get(), req, &resp);
       if (!s.ok()) return RpcError("list", s, c);
-      for (const v1::Sweep& sw : resp.sweeps()) {
-        if (shown++ >= limit) break;
-        std::printf("%s\n", a.Has("json") ? ToJson(sw).c_str() : SweepLine(sw).c_str());
-      }
+      for (const v1::Sweep& sw : resp.sweeps())
+        if (all.sweeps_size() < limit) *all.add_sweeps() = sw;
       if (resp.next_page_token().empty()) break;
       req.set_page_token(resp.next_page_token());
+    }
+    if (a.Has("json")) {
+      std::printf("%s\n", ToJson(all).c_str());
+    } else {
+      for (const v1::Sweep& sw : all.sweeps()) std::printf("%s\n", SweepLine(sw).c_str());
     }
     return kOk;
   }
@@ -203,17 +207,20 @@ int List(const std::vector<std::string>& argv) {
     req.set_state(st);
   }
   req.set_page_size(static_cast<int>(std::min<long>(limit, 1000)));
-  long shown = 0;
-  while (shown < limit) {
+  v1::ListCasesResponse all;
+  while (all.cases_size() < limit) {
     v1::ListCasesResponse resp;
     const grpc::Status s = c.jobs->ListCases(c.Context().get(), req, &resp);
     if (!s.ok()) return RpcError("list", s, c);
-    for (const v1::Case& k : resp.cases()) {
-      if (shown++ >= limit) break;
-      std::printf("%s\n", a.Has("json") ? ToJson(k).c_str() : CaseLine(k).c_str());
-    }
+    for (const v1::Case& k : resp.cases())
+      if (all.cases_size() < limit) *all.add_cases() = k;
     if (resp.next_page_token().empty()) break;
     req.set_page_token(resp.next_page_token());
+  }
+  if (a.Has("json")) {
+    std::printf("%s\n", ToJson(all).c_str());
+  } else {
+    for (const v1::Case& k : all.cases()) std::printf("%s\n", CaseLine(k).c_str());
   }
   return kOk;
 }

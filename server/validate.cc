@@ -52,7 +52,11 @@ Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_c
     if (!std::isfinite(v)) return Status::InvalidArgument(field + " must be a finite number");
     DEM_RETURN_IF_ERROR(scenario::ApplyOverride(&params, f->name(), v).WithPrefix(field));
   }
-  return params.Validate().WithPrefix(p + "overrides (with preset " + preset->name + ")");
+  // Validate() starts its message with the field's name: make that the field's full path.
+  const Status st = params.Validate();
+  if (st.ok()) return st;
+  return Status::InvalidArgument(p + "overrides." + st.message() + " (preset " + preset->name +
+                                 " with these overrides)");
 }
 
 Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {

@@ -23,3 +23,24 @@ target_compile_definitions(flume_tests PRIVATE DEMSVC_SOURCE_DIR="${PROJECT_SOUR
 gtest_discover_tests(flume_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 add_subdirectory(bench)
+
+# demd's store, validation and tokens (no engine).
+file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cc)
+add_executable(server_tests ${SERVER_TEST_SOURCES})
+target_link_libraries(server_tests PRIVATE dem_server GTest::gtest_main)
+gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
+
+# The service with real processes on loopback, and the API from Python (Debian's
+# python3-grpcio, hence /usr/bin/python3). One ctest entry per test class.
+set(DEM_SERVICE_PY /usr/bin/python3)
+foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:DemdCrashTest
+              service_test:ShutdownTest api_test:PythonClientTest api_test:BadRequestTest
+              api_test:AuthTest api_test:ConcurrencyTest)
+  string(REPLACE ":" ";" parts ${entry})
+  list(GET parts 0 file)
+  list(GET parts 1 cls)
+  add_test(NAME service.${cls}
+           COMMAND ${DEM_SERVICE_PY} ${CMAKE_CURRENT_SOURCE_DIR}/service/${file}.py ${cls})
+  set_tests_properties(service.${cls} PROPERTIES TIMEOUT 600
+                       ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
+endforeach()

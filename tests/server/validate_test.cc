@@ -1,0 +1,85 @@
+#include "server/validate.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "server/auth.h"
+#include "worker/scenario/flume_params.h"
+
+namespace dem::server {
+namespace {
+
+v1::CaseSpec Good() {
+  v1::CaseSpec c;
+  c.set_slope_deg(45);
+  c.set_stone_pct(30);
+  c.set_preset("tiny");
+  return c;
+}
+
+void ExpectNamed(const Status& s, const std::string& field) {
+  ASSERT_FALSE(s.ok()) << field;
+  EXPECT_EQ(s.code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(s.message().find(field), std::string::npos) << s.message();
+}
+
+TEST(ValidateTest, CaseFieldsAreCheckedAndNamed) {
+  EXPECT_TRUE(ValidateCase(Good(), "spec", true).ok());
+  v1::CaseSpec c = Good();
+  c.set_slope_deg(90);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.slope_deg");
+  c = Good();
+  c.set_stone_pct(std::nan(""));
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.stone_pct");
+  c = Good();
+  c.set_preset("Quick");
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.preset");
+  c = Good();
+  c.mutable_overrides()->set_coarse_diameter_m(0.002);  // below the fine one
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.overrides.coarse_diameter_m");
+  c = Good();
+  c.mutable_overrides()->set_rolling_friction(-0.1);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.overrides.rolling_friction");
+  c = Good();
+  c.clear_preset();
+  EXPECT_EQ(PresetOrDefault(c), "quick");
+}
+
+// Every override in the API is a flume parameter of the same name, and the other way round.
+TEST(ValidateTest, OverridesMatchTheFlumeParameterTable) {
+  const google::protobuf::Descriptor* d = v1::FlumeOverrides::descriptor();
+  const auto params = scenario::ParamList(scenario::FlumeParams());
+  ASSERT_EQ(d->field_count(), static_cast<int>(params.size()));
+  for (int i = 0; i < d->field_count(); ++i) EXPECT_EQ(d->field(i)->name(), params[i].first);
+}
+
+TEST(ValidateTest, SweepListsAndSizesAreBounded) {
+  v1::SweepSpec s;
+  s.add_slopes_deg(30);
+  s.add_stone_pcts(0);
+  *s.mutable_base() = Good();
+  EXPECT_TRUE(ValidateSweep(s, "spec").ok());
+  s.set_replicates(101);
+  ExpectNamed(ValidateSweep(s, "spec"), "spec.replicates");
+  s.set_replicates(3);
+  s.add_slopes_deg(-1);
+  ExpectNamed(ValidateSweep(s, "spec"), "spec.slopes_deg[1]");
+  s.clear_stone_pcts();
+  ExpectNamed(ValidateSweep(s, "spec"), "spec.stone_pcts");
+}
+
+TEST(TokenTableTest, ParsesRolesAndNamesTheBadLine) {
+  auto t = TokenTable::Parse("# tokens\nclient:abcdefgh\n\n worker:12345678  # w\nadmin:zzzzzzzz\n",
+                             "tokens");
+  ASSERT_TRUE(t.ok()) << t.status().message();
+  EXPECT_EQ(t->size(), 3u);
+  auto bad = TokenTable::Parse("client:abcdefgh\nroot:abcdefgh\n", "tokens");
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("tokens:2"), std::string::npos);
+  EXPECT_FALSE(TokenTable::Parse("client:short\n", "t").ok());
+  EXPECT_FALSE(TokenTable::Parse("justatoken\n", "t").ok());
+}
+
+}  // namespace
+}  // namespace dem::server
