@@ -1,9 +1,10 @@
 #include "client/cli.h"
 
+#include "proto/client_credentials.h"
+
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
-#include <fstream>
 #include <sstream>
 
 namespace dem::cli {
@@ -76,16 +77,9 @@ std::string Connect(const Args& a, Connection* c) {
   c->server = a.Get("server", env_server ? env_server : "127.0.0.1:50051");
   c->token = a.Get("token", env_token ? env_token : "");
   const std::string ca = a.Get("tls-ca", env_ca ? env_ca : "");
-  std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
-  if (!ca.empty()) {
-    std::ifstream in(ca);
-    if (!in) return "--tls-ca " + ca + ": cannot read";
-    std::stringstream pem;
-    pem << in.rdbuf();
-    grpc::SslCredentialsOptions ssl;
-    ssl.pem_root_certs = pem.str();
-    creds = grpc::SslCredentials(ssl);
-  }
+  std::string error;
+  std::shared_ptr<grpc::ChannelCredentials> creds = v1::ClientCredentials(ca, &error);
+  if (creds == nullptr) return error;
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(64 << 20);
   c->channel = grpc::CreateCustomChannel(c->server, creds, args);

@@ -29,4 +29,5 @@ done
 echo "demd serving on $DEMCTL_SERVER (log: $DATA/demd.log)"
 if [ $# -eq 0 ]; then set -- --slope 45 --stone 30 --preset quick; fi
 build/client/demctl submit "$@" --wait
-echo "files: build/client/demctl fetch <case id> --out DIR (with demd running: KEEP_DEMD=1)"
+echo "demd stops now; its data stays in $DATA. To look again or fetch the files:"
+echo "  build/server/demd --data $DATA &   build/client/demctl fetch c-1 --out DIR"

@@ -22,7 +22,9 @@ foreach(proto ${DEM_PROTOS})
   list(APPEND DEM_PROTO_SOURCES ${outs})
 endforeach()
 
-add_library(dem_proto STATIC ${DEM_PROTO_SOURCES})
+add_library(dem_proto STATIC ${DEM_PROTO_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/client_credentials.cc)
 target_include_directories(dem_proto PUBLIC ${DEM_PROTO_OUT})
 target_link_libraries(dem_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
-target_compile_options(dem_proto PRIVATE -w)
+target_include_directories(dem_proto PUBLIC ${PROJECT_SOURCE_DIR})
+# Generated code only: its warnings are protoc's.
+set_source_files_properties(${DEM_PROTO_SOURCES} PROPERTIES COMPILE_OPTIONS -w)

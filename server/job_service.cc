@@ -176,8 +176,9 @@ grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx, const v1::WatchRequ
   auto all_ids = [&]() -> Result<std::vector<int64_t>> {
     if (!is_sweep) return std::vector<int64_t>{case_id};
     std::vector<int64_t> ids;
-    Result<std::vector<CaseRecord>> cases =
-        b_->store->ListCases({.sweep_id = sweep_id}, 0, kMaxSweepCases);
+    CaseFilter f;
+    f.sweep_id = sweep_id;
+    Result<std::vector<CaseRecord>> cases = b_->store->ListCases(f, 0, kMaxSweepCases);
     if (!cases.ok()) return cases.status();
     for (const CaseRecord& c : *cases) ids.push_back(c.id);
     return ids;

@@ -143,7 +143,10 @@ int main(int argc, char** argv) {
   spdlog::set_level(spdlog::level::from_str(flags.log_level));
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ demd: %v");
 
-  // Signals go to one thread, which starts the shutdown.
+  // Signals go to one thread, which starts the shutdown. The no-op handlers matter when demd
+  // is a container's first process: PID 1 gets no signal whose action is the default.
+  signal(SIGTERM, [](int) {});
+  signal(SIGINT, [](int) {});
   sigset_t signals;
   sigemptyset(&signals);
   sigaddset(&signals, SIGTERM);

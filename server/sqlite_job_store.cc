@@ -525,6 +525,16 @@ Result<std::string> SqliteJobStore::GetResult(int64_t case_id) {
   return Status::NotFound("case c-" + std::to_string(case_id) + " has no result (yet)");
 }
 
+Result<CaseRecord> SqliteJobStore::EndLease(int64_t id, CaseState next, const std::string& error,
+                                            int64_t now) {
+  Stmt u(db_,
+         "UPDATE cases SET state = ?, error = ?, lease_id = '', deadline_ms = 0,"
+         " finished_ms = ? WHERE id = ?");
+  u.Int(1, static_cast<int>(next)).Text(2, error).Int(3, IsFinal(next) ? now : 0).Int(4, id);
+  DEM_RETURN_IF_ERROR(u.Run());
+  return GetCaseLocked(id);
+}
+
 Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& lease_id,
                                         const std::string& reason, bool permanent,
                                         int max_attempts, int64_t now) {
@@ -546,12 +556,7 @@ Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& leas
     error = reason + " (attempt " + std::to_string(c->attempts) + " of " +
             std::to_string(max_attempts) + ", no retry left)";
   }
-  Stmt u(db_,
-         "UPDATE cases SET state = ?, error = ?, lease_id = '', deadline_ms = 0,"
-         " finished_ms = ? WHERE id = ?");
-  u.Int(1, static_cast<int>(next)).Text(2, error).Int(3, IsFinal(next) ? now : 0).Int(4, case_id);
-  DEM_RETURN_IF_ERROR(u.Run());
-  c = GetCaseLocked(case_id);
+  c = EndLease(case_id, next, error, now);
   if (!c.ok()) return c.status();
   DEM_RETURN_IF_ERROR(txn.Commit());
   return c;
@@ -576,12 +581,7 @@ Result<std::vector<CaseRecord>> SqliteJobStore::ExpireLeases(int64_t now, int ma
       next = CaseState::kFailed;
       error += "; no retry left";
     }
-    Stmt u(db_,
-           "UPDATE cases SET state = ?, error = ?, lease_id = '', deadline_ms = 0,"
-           " finished_ms = ? WHERE id = ?");
-    u.Int(1, static_cast<int>(next)).Text(2, error).Int(3, IsFinal(next) ? now : 0).Int(4, c.id);
-    DEM_RETURN_IF_ERROR(u.Run());
-    Result<CaseRecord> updated = GetCaseLocked(c.id);
+    Result<CaseRecord> updated = EndLease(c.id, next, error, now);
     if (!updated.ok()) return updated.status();
     out.push_back(*updated);
   }

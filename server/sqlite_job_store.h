@@ -59,6 +59,8 @@ class SqliteJobStore final : public JobStore {
   Status Exec(const char* sql);
   Status Migrate();
   Result<CaseRecord> GetCaseLocked(int64_t id);
+  // Sets a leased case's next state and error, clears the lease; returns the case as it is.
+  Result<CaseRecord> EndLease(int64_t id, CaseState next, const std::string& error, int64_t now);
   Result<std::vector<CaseRecord>> CasesWhere(const std::string& where, int64_t a, int64_t b,
                                              int limit);
   Result<std::vector<CaseRecord>> CancelWhere(const char* where, int64_t id, int64_t now);

@@ -28,6 +28,8 @@ add_subdirectory(bench)
 file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cc)
 add_executable(server_tests ${SERVER_TEST_SOURCES})
 target_link_libraries(server_tests PRIVATE dem_server GTest::gtest_main)
+# GCC 12 at -O3 warns falsely about std::string copies in gtest's message building.
+target_compile_options(server_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
 # The service with real processes on loopback, and the API from Python (Debian's
@@ -35,7 +37,7 @@ gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 set(DEM_SERVICE_PY /usr/bin/python3)
 foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:DemdCrashTest
               service_test:ShutdownTest api_test:PythonClientTest api_test:BadRequestTest
-              api_test:AuthTest api_test:ConcurrencyTest)
+              api_test:AuthTest api_test:TlsTest api_test:ConcurrencyTest)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 file)
   list(GET parts 1 cls)

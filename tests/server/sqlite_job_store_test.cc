@@ -12,7 +12,9 @@ namespace dem::server {
 namespace {
 
 NewCase Case(double slope, double stone, int replicate = 0) {
-  return {"spec-" + std::to_string(slope), slope, stone, replicate};
+  std::string spec = "spec-";
+  spec += std::to_string(slope);  // (not "spec-" + ...: GCC 12 -O3 warns falsely, -Wrestrict)
+  return {spec, slope, stone, replicate};
 }
 
 class StoreTest : public ::testing::Test {
@@ -64,7 +66,9 @@ TEST_F(StoreTest, SubmissionsSurviveReopeningAndKeysAreIdempotent) {
   ASSERT_TRUE(s.ok());
   EXPECT_EQ(s->counts[0], 3);
   EXPECT_EQ(s->counts[static_cast<int>(CaseState::kQueued)], 3);
-  auto listed = store_->ListCases({.sweep_id = sweep->id}, 0, 100);
+  CaseFilter of_sweep;
+  of_sweep.sweep_id = sweep->id;
+  auto listed = store_->ListCases(of_sweep, 0, 100);
   ASSERT_TRUE(listed.ok());
   ASSERT_EQ(listed->size(), 3u);
   EXPECT_DOUBLE_EQ((*listed)[1].stone_pct, 50);

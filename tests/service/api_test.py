@@ -7,6 +7,7 @@ Run one: DEMSVC_BUILD=build python3 tests/service/api_test.py BadRequestTest
 import json
 import math
 import os
+import subprocess
 import sys
 import threading
 import time
@@ -219,6 +220,29 @@ class AuthTest(ServiceCase):
         bad = s.start_worker("impostor", token="client-token-1")
         self.assertEqual(bad.wait(30), 2)
         self.assertIn("refused", s.log("worker-impostor"))
+
+
+class TlsTest(ServiceCase):
+    def test_tls_when_a_certificate_is_given(self):
+        s = self.make("tls")
+        cert, key = os.path.join(s.dir, "cert.pem"), os.path.join(s.dir, "key.pem")
+        subprocess.run(["openssl", "req", "-x509", "-newkey", "rsa:2048", "-nodes", "-days", "2",
+                        "-subj", "/CN=localhost", "-addext",
+                        "subjectAltName=DNS:localhost,IP:127.0.0.1", "-keyout", key, "-out",
+                        cert], check=True, capture_output=True)
+        s.demd_args = ["--tls-cert", cert, "--tls-key", key, "--local-workers", "1"]
+        s.addr = "localhost:%d" % s.port
+        os.environ["DEMCTL_TLS_CA"] = cert
+        self.addCleanup(os.environ.pop, "DEMCTL_TLS_CA")
+        s.start_demd()  # waits on demctl health over TLS
+        cid = s.demctl_json("submit", "--slope", "45", "--stone", "30", *harness.CHEAP)["id"]
+        # The local worker connects with TLS too (demd passes it the certificate).
+        self.assertEqual(s.demctl("watch", cid, timeout=120).returncode, 0)
+        # A plaintext client gets nowhere.
+        env = dict(os.environ, DEMCTL_SERVER=s.addr)
+        env.pop("DEMCTL_TLS_CA")
+        r = subprocess.run([harness.DEMCTL, "health"], env=env, capture_output=True, text=True)
+        self.assertEqual(r.returncode, 3, r.stderr)
 
 
 class ConcurrencyTest(ServiceCase):

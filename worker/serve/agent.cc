@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "dem/v1/worker_service.grpc.pb.h"
+#include "proto/client_credentials.h"
 #include "worker/scenario/case_runner.h"
 #include "worker/serve/result_proto.h"
 
@@ -301,18 +302,11 @@ int Agent::Run() {
     gethostname(host, sizeof host - 1);
     id_ = std::string(host) + ":" + std::to_string(getpid());
   }
-  std::shared_ptr<grpc::ChannelCredentials> creds = grpc::InsecureChannelCredentials();
-  if (!o_.tls_ca.empty()) {
-    std::ifstream in(o_.tls_ca);
-    if (!in) {
-      spdlog::error("--tls-ca {}: cannot read", o_.tls_ca);
-      return 2;
-    }
-    std::stringstream pem;
-    pem << in.rdbuf();
-    grpc::SslCredentialsOptions ssl;
-    ssl.pem_root_certs = pem.str();
-    creds = grpc::SslCredentials(ssl);
+  std::string error;
+  std::shared_ptr<grpc::ChannelCredentials> creds = v1::ClientCredentials(o_.tls_ca, &error);
+  if (creds == nullptr) {
+    spdlog::error("{}", error);
+    return 2;
   }
   grpc::ChannelArguments args;
   args.SetMaxReceiveMessageSize(16 << 20);

@@ -6,6 +6,7 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 
 #include "worker/serve/agent.h"
 
@@ -32,6 +33,8 @@ const char kServeUsage[] =
     "  --work DIR           where cases run (default ./dem-worker-work; each case's folder\n"
     "                       is removed once demd has its files)\n"
     "  --tls-ca FILE        connect with TLS, trusting these PEM roots\n"
+    "  --token-file FILE    read the worker token from FILE (first line; a \"worker:TOKEN\"\n"
+    "                       line of demd's tokens file works too); or $DEM_WORKER_TOKEN_FILE\n"
     "  --max-cases N        exit after N cases (default 0: no limit)\n"
     "  -h, --help           show this help\n"
     "\n"
@@ -42,6 +45,8 @@ int ServeCommand(const std::vector<std::string>& args) {
   AgentOptions o;
   if (const char* s = std::getenv("DEM_SERVER")) o.server = s;
   if (const char* t = std::getenv("DEM_WORKER_TOKEN")) o.token = t;
+  std::string token_file;
+  if (const char* f = std::getenv("DEM_WORKER_TOKEN_FILE")) token_file = f;
   auto bad = [](const std::string& msg) {
     std::fprintf(stderr, "dem-worker serve: %s\n\n%s", msg.c_str(), kServeUsage);
     return 2;
@@ -74,9 +79,19 @@ int ServeCommand(const std::vector<std::string>& args) {
       o.work_dir = v;
     } else if (a == "--tls-ca") {
       o.tls_ca = v;
+    } else if (a == "--token-file") {
+      token_file = v;
     } else {
       return bad("unknown option " + a);
     }
+  }
+  if (!token_file.empty()) {
+    std::ifstream in(token_file);
+    if (!in || !std::getline(in, o.token) || o.token.empty())
+      return bad("--token-file " + token_file + ": cannot read a token from it");
+    // A "worker:TOKEN" line (the tokens file's format) works too.
+    if (o.token.rfind("worker:", 0) == 0 || o.token.rfind("admin:", 0) == 0)
+      o.token = o.token.substr(o.token.find(':') + 1);
   }
   spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ dem-worker: %v");
   struct sigaction sa = {};
