@@ -13,6 +13,12 @@ if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
   endif()
 endif()
 
+# Builds without a checkout (a container image) can pass the version in.
+set(DEMSVC_VERSION_OVERRIDE "" CACHE STRING "Version string to record instead of git describe")
+if(DEMSVC_VERSION_OVERRIDE)
+  set(DEMSVC_VERSION_STRING "${DEMSVC_VERSION_OVERRIDE}")
+endif()
+
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)

@@ -46,3 +46,8 @@ foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:D
   set_tests_properties(service.${cls} PROPERTIES TIMEOUT 600
                        ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
 endforeach()
+
+# The deployment files (compose, Kubernetes) against the code's flags, ports and names.
+add_test(NAME deploy.manifests COMMAND ${DEM_SERVICE_PY} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifests_test.py)
+set_tests_properties(deploy.manifests PROPERTIES TIMEOUT 120
+                     ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
