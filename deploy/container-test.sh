@@ -48,6 +48,7 @@ cleanup() {
 trap cleanup EXIT
 fail() {
   echo "container test: FAILED: $1"
+  cat "$SECRETS/podman.log" 2>/dev/null || true
   for c in demd w1 w2; do echo "--- $TAG-$c"; podman logs --tail 30 "$TAG-$c" 2>&1 || true; done
   exit 1
 }
@@ -68,9 +69,13 @@ chmod 755 "$SECRETS"; chmod 644 "$SECRETS/tokens" "$SECRETS/worker_token"
 podman volume create "$TAG-data" >/dev/null
 
 start_demd() {
+  # The image's HEALTHCHECK (demctl health) asks $DEMCTL_SERVER: this test's port. No timer
+  # (no systemd here to run one); `podman healthcheck run` below runs the check itself.
   podman run -d --name "$TAG-demd" --network host -v "$TAG-data:/var/lib/demd" \
+    -e DEMCTL_SERVER="127.0.0.1:$PORT" --health-interval disable \
     -v "$SECRETS:/run/secrets:ro" "$IMAGE" demd --listen "127.0.0.1:$PORT" \
-    --data /var/lib/demd --tokens /run/secrets/tokens --lease-seconds 10 >/dev/null
+    --data /var/lib/demd --tokens /run/secrets/tokens --lease-seconds 10 \
+    >/dev/null 2>>"$SECRETS/podman.log"
 }
 export DEMCTL_SERVER=127.0.0.1:$PORT DEMCTL_TOKEN=$CLIENT
 wait_health() {
@@ -79,7 +84,7 @@ wait_health() {
 }
 start_demd
 for w in w1 w2; do
-  podman run -d --name "$TAG-$w" --network host -v "$SECRETS:/run/secrets:ro" \
+  podman run -d --name "$TAG-$w" --network host -v "$SECRETS:/run/secrets:ro" --no-healthcheck \
     -e DEM_WORKER_TOKEN_FILE=/run/secrets/worker_token "$IMAGE" \
     dem-worker serve --server "127.0.0.1:$PORT" --threads 1 --work /tmp/dem-work >/dev/null
 done
@@ -104,7 +109,7 @@ assert all(0.2 < c["result"]["runout_m"] < 3 for c in cases)
 PY
 
 echo "container test: restarting the demd container"
-podman restart -t 20 "$TAG-demd" >/dev/null
+podman restart -t 20 "$TAG-demd" >/dev/null 2>>"$SECRETS/podman.log"
 wait_health
 "$DEMCTL" results "$SWEEP" --json > "$SECRETS/after.json"
 python3 - "$SECRETS/before.json" "$SECRETS/after.json" <<'PY' || fail "results after the restart differ"

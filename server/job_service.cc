@@ -292,6 +292,17 @@ grpc::Status JobServiceImpl::Cancel(grpc::ServerContext* ctx, const v1::CancelRe
   return grpc::Status::OK;
 }
 
+grpc::Status JobServiceImpl::GetProgressHistory(grpc::ServerContext* ctx,
+                                                const v1::GetProgressHistoryRequest* req,
+                                                v1::ProgressHistory* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
+  DEM_GRPC_ASSIGN(id, ParseId(req->id(), 'c', "id"));
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetCase(id).status()));
+  DEM_GRPC_ASSIGN(points, b_->store->ProgressHistory(id));
+  for (const ProgressPoint& p : points) resp->add_points()->ParseFromString(p.progress);
+  return grpc::Status::OK;
+}
+
 grpc::Status JobServiceImpl::DownloadArtifact(grpc::ServerContext* ctx,
                                               const v1::DownloadArtifactRequest* req,
                                               grpc::ServerWriter<v1::ArtifactChunk>* writer) {

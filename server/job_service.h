@@ -32,6 +32,9 @@ class JobServiceImpl final : public v1::JobService::Service {
                              v1::SweepStats* resp) override;
   grpc::Status Cancel(grpc::ServerContext* ctx, const v1::CancelRequest* req,
                       v1::CancelResponse* resp) override;
+  grpc::Status GetProgressHistory(grpc::ServerContext* ctx,
+                                  const v1::GetProgressHistoryRequest* req,
+                                  v1::ProgressHistory* resp) override;
   grpc::Status DownloadArtifact(grpc::ServerContext* ctx, const v1::DownloadArtifactRequest* req,
                                 grpc::ServerWriter<v1::ArtifactChunk>* writer) override;
 

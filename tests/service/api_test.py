@@ -55,6 +55,10 @@ class PythonClientTest(ServiceCase):
             pb.js.DownloadArtifactRequest(case_id=cid, name="result.json")))
         self.assertEqual(len(data), names["result.json"].size_bytes)
         self.assertAlmostEqual(json.loads(data)["runout_m"], r.result.runout_m, delta=1e-9)
+        # The stored progress history starts with the first report.
+        history = jobs.GetProgressHistory(pb.js.GetProgressHistoryRequest(id=cid)).points
+        self.assertGreaterEqual(len(history), 1)
+        self.assertGreater(history[0].reported_unix_ms, 0)
         # Watch streams until the end and says so.
         events = list(jobs.Watch(pb.js.WatchRequest(id=cid)))
         self.assertTrue(events[-1].done)

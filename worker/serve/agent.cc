@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -300,7 +301,12 @@ int Agent::Run() {
   if (id_.empty()) {
     char host[256] = {0};
     gethostname(host, sizeof host - 1);
-    id_ = std::string(host) + ":" + std::to_string(getpid());
+    // host:pid is not unique for containers on the host's network (each worker is pid 1 of
+    // its own namespace there): a random suffix makes it so.
+    std::random_device rd;
+    char suffix[8];
+    std::snprintf(suffix, sizeof suffix, "%04x", rd() & 0xffff);
+    id_ = std::string(host) + ":" + std::to_string(getpid()) + "-" + suffix;
   }
   std::string error;
   std::shared_ptr<grpc::ChannelCredentials> creds = v1::ClientCredentials(o_.tls_ca, &error);

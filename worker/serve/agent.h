@@ -17,7 +17,7 @@ struct AgentOptions {
   std::string server = "127.0.0.1:50051";  // demd's address
   std::string token;                       // worker or admin token ("" without tokens)
   std::string tls_ca;                      // PEM roots; "" = plaintext
-  std::string worker_id;                   // "" = host:pid
+  std::string worker_id;                   // "" = host:pid-XXXX (XXXX random)
   std::string work_dir = "dem-worker-work";  // per-case output folders (removed when done)
   int threads = 1;                         // OpenMP threads per case (0 = automatic)
   int max_cases = 0;                       // return after this many cases (0 = no limit)
