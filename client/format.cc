@@ -153,4 +153,13 @@ std::string ToJson(const google::protobuf::Message& m) {
   return out;
 }
 
+std::string ToJsonWithId(const google::protobuf::Message& m, const std::string& id) {
+  std::string json = ToJson(m);
+  const size_t brace = json.find('{');
+  if (brace == std::string::npos) return json;
+  const bool empty = json.find_first_not_of(" \n", brace + 1) == json.rfind('}');
+  return json.substr(0, brace + 1) + "\n \"id\": \"" + id + "\"" + (empty ? "" : ",") +
+         json.substr(brace + 1);
+}
+
 }  // namespace dem::cli

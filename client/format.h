@@ -29,6 +29,8 @@ std::vector<std::string> ScalarColumns();
 std::string ScalarValue(const v1::DepositResult& r, const std::string& column);
 // snake_case JSON, every field present.
 std::string ToJson(const google::protobuf::Message& m);
+// The same with "id" as the object's first member (for objects whose id sits deeper).
+std::string ToJsonWithId(const google::protobuf::Message& m, const std::string& id);
 
 }  // namespace dem::cli
 

@@ -157,7 +157,7 @@ int PrintCaseResult(const Connection& c, const std::string& id, bool json) {
   const grpc::Status s = c.jobs->GetCaseResult(c.Context().get(), req, &r);
   if (!s.ok()) return RpcError("results " + id, s, c);
   if (json) {
-    std::printf("%s\n", ToJson(r).c_str());
+    std::printf("%s\n", ToJsonWithId(r, id).c_str());
     return kOk;
   }
   std::printf("%s: %s\n%s", id.c_str(), Describe(r.case_().spec()).c_str(),

@@ -165,7 +165,7 @@ int SubmitSweep(const std::vector<std::string>& argv) {
   const grpc::Status s = c.jobs->SubmitSweep(c.Context().get(), req, &resp);
   if (!s.ok()) return RpcError("sweep", s, c);
   if (a.Has("json")) {
-    std::printf("%s\n", ToJson(resp).c_str());
+    std::printf("%s\n", ToJsonWithId(resp, resp.sweep().id()).c_str());
   } else {
     std::printf("%s %s: %d cases (%s .. %s), preset %s\n", resp.sweep().id().c_str(),
                 resp.existed() ? "already submitted (same --key)" : "queued",

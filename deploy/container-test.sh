@@ -93,7 +93,7 @@ wait_health
 podman healthcheck run "$TAG-demd" >/dev/null || fail "the image's HEALTHCHECK fails"
 
 SWEEP=$("$DEMCTL" sweep --slopes 30,60 --stones 0,50 --preset tiny --set total_mass_kg=8 \
-  --set settle_max_time_s=1 --set max_run_time_s=1.5 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["sweep"]["id"])')
+  --set settle_max_time_s=1 --set max_run_time_s=1.5 --json | python3 -c 'import json,sys; print(json.load(sys.stdin)["id"])')
 echo "container test: sweep $SWEEP submitted"
 timeout 300 "$DEMCTL" watch "$SWEEP" 2>/dev/null || fail "the sweep did not succeed"
 "$DEMCTL" results "$SWEEP" --json > "$SECRETS/before.json"
@@ -111,6 +111,8 @@ PY
 echo "container test: restarting the demd container"
 podman restart -t 20 "$TAG-demd" >/dev/null 2>>"$SECRETS/podman.log"
 wait_health
+podman logs "$TAG-demd" 2>&1 | grep -q "received SIGTERM" || fail "demd did not see SIGTERM"
+podman logs "$TAG-demd" 2>&1 | grep -q "demd: stopped" || fail "demd did not stop cleanly"
 "$DEMCTL" results "$SWEEP" --json > "$SECRETS/after.json"
 python3 - "$SECRETS/before.json" "$SECRETS/after.json" <<'PY' || fail "results after the restart differ"
 import json, sys

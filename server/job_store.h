@@ -113,10 +113,15 @@ class JobStore {
   virtual Status Complete(int64_t case_id, const std::string& lease_id, const std::string& result,
                           int64_t now) = 0;
   virtual Result<std::string> GetResult(int64_t case_id) = 0;  // NotFound before success
-  // Ends a lease with a failure. Permanent (or cancel requested, or attempts >= max_attempts):
-  // the case ends (failed or cancelled); otherwise it is queued again.
+  // How a lease ends when its case did not succeed.
+  enum class FailKind {
+    kRetry,      // the worker's trouble: queued again unless attempts >= max_attempts
+    kPermanent,  // the case itself is bad: it fails
+    kHandback,   // the worker stopped on purpose: queued again, the attempt not counted
+  };
+  // Ends a lease without a result; a case whose cancel was requested ends cancelled.
   virtual Result<CaseRecord> Fail(int64_t case_id, const std::string& lease_id,
-                                  const std::string& reason, bool permanent, int max_attempts,
+                                  const std::string& reason, FailKind kind, int max_attempts,
                                   int64_t now) = 0;
   // Returns every running case whose deadline has passed to the queue (or fails it after
   // max_attempts); returns the cases it changed, as they are now.

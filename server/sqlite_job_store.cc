@@ -536,7 +536,7 @@ Result<CaseRecord> SqliteJobStore::EndLease(int64_t id, CaseState next, const st
 }
 
 Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& lease_id,
-                                        const std::string& reason, bool permanent,
+                                        const std::string& reason, FailKind kind,
                                         int max_attempts, int64_t now) {
   std::lock_guard<std::mutex> lock(mu_);
   Txn txn(this);
@@ -549,8 +549,12 @@ Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& leas
   if (c->cancel_requested) {
     next = CaseState::kCancelled;
     error = "cancelled";
-  } else if (permanent) {
+  } else if (kind == FailKind::kPermanent) {
     next = CaseState::kFailed;
+  } else if (kind == FailKind::kHandback) {
+    Stmt u(db_, "UPDATE cases SET attempts = attempts - 1 WHERE id = ? AND attempts > 0");
+    u.Int(1, case_id);
+    DEM_RETURN_IF_ERROR(u.Run());
   } else if (c->attempts >= max_attempts) {
     next = CaseState::kFailed;
     error = reason + " (attempt " + std::to_string(c->attempts) + " of " +

@@ -47,7 +47,7 @@ class SqliteJobStore final : public JobStore {
                   int64_t now) override;
   Result<std::string> GetResult(int64_t case_id) override;
   Result<CaseRecord> Fail(int64_t case_id, const std::string& lease_id, const std::string& reason,
-                          bool permanent, int max_attempts, int64_t now) override;
+                          FailKind kind, int max_attempts, int64_t now) override;
   Result<std::vector<CaseRecord>> ExpireLeases(int64_t now, int max_attempts) override;
   Result<std::vector<CaseRecord>> CancelCase(int64_t case_id, int64_t now) override;
   Result<std::vector<CaseRecord>> CancelSweep(int64_t sweep_id, int64_t now) override;

@@ -134,8 +134,11 @@ grpc::Status WorkerServiceImpl::Fail(grpc::ServerContext* ctx, const v1::FailReq
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
   DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
   const std::string reason = req->reason().substr(0, 2000);
+  const JobStore::FailKind kind = req->permanent()  ? JobStore::FailKind::kPermanent
+                                  : req->handback() ? JobStore::FailKind::kHandback
+                                                    : JobStore::FailKind::kRetry;
   DEM_GRPC_ASSIGN(rec, b_->store->Fail(id, req->lease_id(), reason.empty() ? "failed" : reason,
-                                       req->permanent(), b_->options.max_attempts, b_->now_ms()));
+                                       kind, b_->options.max_attempts, b_->now_ms()));
   spdlog::info("case {} {}: {}", CaseId(id), CaseStateName(rec.state), rec.error);
   b_->hub->Notify(id, rec.sweep_id);
   if (rec.state == CaseState::kQueued) b_->work.Notify();

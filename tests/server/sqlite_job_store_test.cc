@@ -145,11 +145,19 @@ TEST_F(StoreTest, CompleteStoresTheResultOnceAndFailDecidesRetry) {
   EXPECT_EQ(store_->ListArtifacts(a->id)->size(), 1u);
   EXPECT_EQ(store_->GetCase(a->id)->state, CaseState::kSucceeded);
   // A worker's own trouble requeues; a bad case fails for good.
-  auto f = store_->Fail(b->id, (*lb)->lease_id, "worker stopped", false, 3, 40);
+  auto f = store_->Fail(b->id, (*lb)->lease_id, "out of memory", JobStore::FailKind::kRetry, 3, 40);
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->state, CaseState::kQueued);
-  auto lb2 = store_->LeaseNext("w", 50, 1000);
-  f = store_->Fail(b->id, (*lb2)->lease_id, "bad parameters", true, 3, 60);
+  EXPECT_EQ(f->attempts, 1);
+  // A worker that stops on purpose hands the case back without using up an attempt.
+  auto lb2 = store_->LeaseNext("w", 45, 1000);
+  EXPECT_EQ((*lb2)->attempts, 2);
+  f = store_->Fail(b->id, (*lb2)->lease_id, "handed back", JobStore::FailKind::kHandback, 3, 46);
+  EXPECT_EQ(f->state, CaseState::kQueued);
+  EXPECT_EQ(f->attempts, 1);
+  lb2 = store_->LeaseNext("w", 50, 1000);
+  f = store_->Fail(b->id, (*lb2)->lease_id, "bad parameters", JobStore::FailKind::kPermanent, 3,
+                   60);
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->state, CaseState::kFailed);
   EXPECT_EQ(f->error, "bad parameters");
@@ -168,7 +176,8 @@ TEST_F(StoreTest, CancelEndsQueuedCasesAndFlagsRunningOnes) {
   EXPECT_EQ(s->counts[static_cast<int>(CaseState::kRunning)], 1);
   auto r = store_->Renew((*running)->id, (*running)->lease_id, "", false, 30, 1000);
   EXPECT_TRUE(r->cancel_requested);
-  auto f = store_->Fail((*running)->id, (*running)->lease_id, "stopped", false, 3, 40);
+  auto f = store_->Fail((*running)->id, (*running)->lease_id, "stopped",
+                        JobStore::FailKind::kRetry, 3, 40);
   EXPECT_EQ(f->state, CaseState::kCancelled);
   EXPECT_FALSE(store_->LeaseNext("w", 50, 1000)->has_value());
 }

@@ -69,6 +69,18 @@ class PythonClientTest(ServiceCase):
         health = pb.health_grpc.HealthStub(s.channel()).Check(pb.health.HealthCheckRequest())
         self.assertEqual(health.status, pb.health.HealthCheckResponse.SERVING)
 
+    def test_server_reflection_lists_the_services(self):
+        # grpc.reflection.v1alpha by hand (python3-grpcio has no reflection client):
+        # ServerReflectionRequest{list_services: ""} is field 7, an empty string.
+        s = self.make("refl")
+        s.start_demd()
+        call = s.channel().stream_stream(
+            "/grpc.reflection.v1alpha.ServerReflection/ServerReflectionInfo",
+            request_serializer=lambda b: b, response_deserializer=lambda b: b)
+        reply = b"".join(call(iter([b"\x3a\x00"]), timeout=10))
+        for service in [b"dem.v1.JobService", b"dem.v1.WorkerService", b"grpc.health.v1.Health"]:
+            self.assertIn(service, reply)
+
 
 class BadRequestTest(ServiceCase):
     def test_every_bad_field_is_named_and_the_server_stays_up(self):

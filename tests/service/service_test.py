@@ -45,7 +45,7 @@ class SweepTest(ServiceCase):
         s.start_worker("wb")
         sweep = s.demctl_json("sweep", "--slopes", "30,60", "--stones", "0,50", "--name",
                               "two workers", *CHEAP)
-        sid = sweep["sweep"]["id"]
+        sid = sweep["id"]
         self.assertEqual(len(sweep["case_ids"]), 4)
         w = s.demctl("watch", sid, timeout=300)
         self.assertEqual(w.returncode, 0, w.stderr)
@@ -128,7 +128,7 @@ class DemdCrashTest(ServiceCase):
         s.start_worker("wa")
         s.start_worker("wb")
         sweep = s.demctl_json("sweep", "--slopes", "30,45,60", "--stones", "0,50", *CHEAP)
-        sid = sweep["sweep"]["id"]
+        sid = sweep["id"]
         env = dict(os.environ, DEMCTL_SERVER=s.addr)
         watcher = subprocess.Popen([harness.DEMCTL, "watch", sid], env=env,
                                    stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
@@ -165,7 +165,21 @@ class ShutdownTest(ServiceCase):
         self.assertIn("handed back", s.log("demd-1"))
         s.start_demd()
         self.assertEqual(s.demctl("watch", cid, timeout=300).returncode, 0)
-        self.assertEqual(self.case(s, cid)["state"], "JOB_STATE_SUCCEEDED")
+        c = self.case(s, cid)
+        # The handed-back lease did not use up an attempt.
+        self.assertEqual((c["state"], c["attempts"]), ("JOB_STATE_SUCCEEDED", 1))
+
+    def test_a_local_worker_that_dies_is_restarted(self):
+        s = self.make("restart", demd_args=["--local-workers", "1"])
+        s.start_demd()
+        children = lambda: subprocess.run(["pgrep", "-P", str(s.demd.pid)], capture_output=True,
+                                          text=True).stdout.split()
+        first = wait_for(children, 10, "the local worker")
+        os.kill(int(first[0]), signal.SIGKILL)
+        wait_for(lambda: "restarting in" in s.log("demd-1"), 10, "demd to notice")
+        wait_for(lambda: children() and children() != first, 15, "a new local worker")
+        cid = s.demctl_json("submit", "--slope", "45", "--stone", "30", *CHEAP)["id"]
+        self.assertEqual(s.demctl("watch", cid, timeout=120).returncode, 0)
 
     def test_cancel_stops_a_running_case(self):
         s = self.make("cancel", demd_args=["--local-workers", "1"])

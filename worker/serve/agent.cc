@@ -228,7 +228,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
   }
 
-  auto fail = [&](const std::string& reason, bool permanent) {
+  auto fail = [&](const std::string& reason, bool permanent, bool handback = false) {
     grpc::Status s = WithRetry(
         [&] {
           grpc::ClientContext ctx;
@@ -238,6 +238,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
           req.set_lease_id(lease.lease_id());
           req.set_reason(reason);
           req.set_permanent(permanent);
+          req.set_handback(handback);
           v1::FailReply reply;
           return stub_->Fail(&ctx, req, &reply);
         },
@@ -257,7 +258,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
       fail("cancelled", false);
     } else {
       spdlog::info("case {}: handing it back (worker stopping)", lease.case_id());
-      fail("worker " + id_ + " stopped; handed back", false);
+      fail("worker " + id_ + " stopped; handed back", false, /*handback=*/true);
     }
   } else {
     grpc::Status s = Upload(lease, dir);
