@@ -151,6 +151,14 @@ class BadRequestTest(ServiceCase):
             self.assertEqual(cm.exception.code(), grpc.StatusCode.INVALID_ARGUMENT,
                              "%s: %s" % (field, cm.exception.details()))
             self.assertIn(field, cm.exception.details())
+        # Every override, one at a time: negative and non-finite values are refused by name.
+        for f in pb.case.FlumeOverrides.DESCRIPTOR.fields:
+            for value in [-1.0, math.nan]:
+                with self.assertRaises(grpc.RpcError, msg=f.name) as cm:
+                    jobs.SubmitCase(J.SubmitCaseRequest(
+                        spec=case_spec(pb, overrides={f.name: value})))
+                self.assertEqual(cm.exception.code(), grpc.StatusCode.INVALID_ARGUMENT, f.name)
+                self.assertIn("spec.overrides." + f.name, cm.exception.details())
         # Unknown ids are NOT_FOUND; a stale lease is FAILED_PRECONDITION.
         for call in [lambda: jobs.GetCase(J.GetCaseRequest(id="c-999")),
                      lambda: jobs.GetSweepStats(J.GetSweepStatsRequest(id="s-42")),
