@@ -15,7 +15,8 @@ struct Command {
   int (*run)(const std::vector<std::string>& args);
 };
 
-// In table order: submit, sweep, list, status, watch, results, fetch, cancel, health.
+// In table order: submit, sweep, list, status, watch, results, fetch, report, plot, cancel,
+// health.
 const std::vector<Command>& Commands();
 
 int Submit(const std::vector<std::string>& args);
@@ -27,9 +28,11 @@ int Results(const std::vector<std::string>& args);
 int Fetch(const std::vector<std::string>& args);
 int Cancel(const std::vector<std::string>& args);
 int Health(const std::vector<std::string>& args);
+int Report(const std::vector<std::string>& args);
+int Plot(const std::vector<std::string>& args);
 
 extern const char kSubmitUsage[], kSweepUsage[], kListUsage[], kStatusUsage[], kWatchUsage[],
-    kResultsUsage[], kFetchUsage[], kCancelUsage[], kHealthUsage[];
+    kResultsUsage[], kFetchUsage[], kCancelUsage[], kHealthUsage[], kReportUsage[], kPlotUsage[];
 
 // Prints a case's deposit table (or JSON) after it succeeded; the exit code.
 int PrintCaseResult(const struct Connection& c, const std::string& id, bool json);

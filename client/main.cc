@@ -19,6 +19,10 @@ const std::vector<Command>& Commands() {
       {"results", "deposit characteristics of a case, or a sweep's table and statistics",
        kResultsUsage, Results},
       {"fetch", "download a case's (or sweep's) files", kFetchUsage, Fetch},
+      {"report", "a sweep's self-contained HTML report (figures, tables, specs)", kReportUsage,
+       Report},
+      {"plot", "one figure of a case as SVG (outline, mass, energy, bands, ...)", kPlotUsage,
+       Plot},
       {"cancel", "cancel a case or a sweep", kCancelUsage, Cancel},
       {"health", "is demd serving?", kHealthUsage, Health},
   };
