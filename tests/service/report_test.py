@@ -79,6 +79,29 @@ class ReportTest(ServiceCase):
         self.assertEqual(s.demctl("plot", cases[0]["id"], "--what", "nonsense", "--out",
                                   "x.svg").returncode, 2)
 
+        # The case's files: top and side views coloured by group, and one ParaView file
+        # (snapshots.pvd) that brings in every particle snapshot and the walls over time.
+        files = os.path.join(s.dir, "files")
+        self.assertEqual(s.demctl("fetch", cases[0]["id"], "--out", files).returncode, 0)
+        for view in ["deposit_top.svg", "deposit_side.svg"]:
+            root = ET.parse(os.path.join(files, view)).getroot()
+            fills = {c.get("fill") for c in root.iter("{http://www.w3.org/2000/svg}circle")}
+            self.assertGreaterEqual(len(fills), 2, view)  # fine and coarse differ
+        pvd = ET.parse(os.path.join(files, "snapshots.pvd")).getroot()
+        datasets = pvd.findall(".//DataSet")
+        self.assertGreaterEqual(len(datasets), 4)
+        parts = {}
+        for d in datasets:
+            path = os.path.join(files, d.get("file"))
+            self.assertTrue(os.path.exists(path), d.get("file"))
+            parts.setdefault(d.get("part"), []).append(path)
+        particles = ET.parse(parts["0"][-1]).getroot()
+        names = {a.get("Name") for a in particles.iter("DataArray")}
+        for n in ["velocity", "group", "orientation", "radius"]:
+            self.assertIn(n, names)
+        walls = ET.parse(parts["1"][0]).getroot().find(".//Piece")
+        self.assertGreater(int(walls.get("NumberOfPolys")), 5)  # chute, box, plate
+
 
 if __name__ == "__main__":
     unittest.main(verbosity=2)

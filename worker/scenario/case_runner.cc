@@ -102,6 +102,7 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   files.result = &result;
   files.deposit_options = &dep;
   files.records = &records;
+  files.final_snapshot = &final_snap;
   files.divergence_threshold = threshold;
   DEM_RETURN_IF_ERROR(WriteCaseFiles(files, options.out_dir));
   return result;

@@ -8,6 +8,7 @@
 //                      (fine, coarse; translational, rotational), mean contact force components
 //                      and overlap per pair type (ff, cc, fc)
 //   outline.geojson    the main deposit's outline, metres from the toe line's centre
+//   deposit_top.svg, deposit_side.svg   the final state from above and from the side
 //   force_pdf.csv      PDFs of |Fn| components per pair type at the end of the run
 #ifndef DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_
 #define DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_

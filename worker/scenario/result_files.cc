@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <limits>
 
+#include "worker/analysis/deposit_views.h"
 #include "worker/analysis/force_pdf.h"
 #include "worker/scene/json_writer.h"
 
@@ -197,6 +198,7 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   j.Field("time_series", "case_series.csv").Field("outline", "outline.geojson");
   j.Field("force_pdf", "force_pdf.csv").Field("engine_series", "timeseries.csv");
   j.Field("snapshots", "snapshots.pvd");
+  j.Field("top_view", "deposit_top.svg").Field("side_view", "deposit_side.svg");
   j.EndObject();
   j.EndObject();
 
@@ -206,6 +208,24 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
       dir + "/outline.geojson",
       OutlineGeoJson(d.outline, {{"area_m2", d.area}, {"runout_m", d.runout},
                                  {"width_m", d.width}})));
+  if (f.final_snapshot != nullptr) {
+    analysis::ViewOptions v;
+    v.toe_y = f.deposit_options->toe_y;
+    v.plate_z = f.deposit_options->plate_z;
+    v.plate_length = f.deposit_options->plate_length;
+    v.plate_width = f.deposit_options->plate_width;
+    v.fine_group = f.deposit_options->fine_group;
+    v.coarse_group = f.deposit_options->coarse_group;
+    char title[128];
+    std::snprintf(title, sizeof title, "Final deposit, slope %g°, stone %g %%", f.spec->slope_deg,
+                  f.spec->stone_pct);
+    v.title = title;
+    for (bool top : {true, false}) {
+      DEM_RETURN_IF_ERROR(scene::WriteFileAtomically(
+          dir + (top ? "/deposit_top.svg" : "/deposit_side.svg"),
+          analysis::DepositViewSvg(*f.final_snapshot, v, top)));
+    }
+  }
   // result.json last: its presence says the case is complete.
   return scene::WriteFileAtomically(dir + "/result.json", j.str());
 }

@@ -23,6 +23,7 @@ struct CaseFiles {
   CaseResult* result = nullptr;  // its scalars are filled in
   const analysis::DepositOptions* deposit_options = nullptr;
   const std::vector<ContactRecord>* records = nullptr;
+  const Snapshot* final_snapshot = nullptr;  // for the deposit views
   double divergence_threshold = 0.5;  // kg
 };
 
