@@ -164,6 +164,7 @@ std::string ForcePdfFigure(const std::string& csv, const std::string& pair,
     s.x.push_back(std::atof(center.c_str()));
     s.y.push_back(std::atof(density.c_str()));
   }
+  if (by_component.empty()) return "";
   for (const char* c : {"x", "y", "z"})
     if (by_component.count(c)) ch.Add(by_component[c]);
   return ch.Render();

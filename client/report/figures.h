@@ -21,7 +21,8 @@ std::string ContactForceFigure(const v1::CaseResult& c);
 std::string BandsFigure(const v1::CaseResult& c);
 // Plan view: the outlines of the given cases on the base plate, the toe line and the chute.
 std::string OutlineFigure(const std::vector<const v1::CaseResult*>& cases, const std::string& title);
-// PDFs of the normal-force components from a case's force_pdf.csv (pair type `pair`).
+// PDFs of the normal-force components from a case's force_pdf.csv (pair type `pair`); "" when
+// the file has no contacts of that type.
 std::string ForcePdfFigure(const std::string& force_pdf_csv, const std::string& pair,
                            const std::string& title);
 // A scalar's group means against stone content (one series per slope) or against slope.

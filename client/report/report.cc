@@ -157,9 +157,12 @@ std::string SweepReportHtml(const SweepBundle& b) {
          Fmt(", σ = %g %%", r.case_().spec().stone_pct()) + "</h3><div class=\"grid3\">";
     h += "<div>" + MassFigure(r) + "</div><div>" + BandsFigure(r) + "</div><div>" +
          EnergyFigure(r) + "</div><div>" + ContactForceFigure(r) + "</div>";
-    if (!c.force_pdf_csv.empty())
-      h += "<div>" + ForcePdfFigure(c.force_pdf_csv, "ff", "Normal-force PDFs, fine-fine") +
-           "</div>";
+    for (const auto& [pair, name] : std::vector<std::pair<const char*, const char*>>{
+             {"ff", "fine-fine"}, {"cc", "coarse-coarse"}, {"fc", "fine-coarse"}}) {
+      const std::string fig =
+          ForcePdfFigure(c.force_pdf_csv, pair, std::string("Normal-force PDFs, ") + name);
+      if (!fig.empty()) h += "<div>" + fig + "</div>";
+    }
     h += "</div>";
   }
 

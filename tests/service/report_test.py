@@ -51,8 +51,17 @@ class ReportTest(ServiceCase):
         m = re.search(r'id="render-check">charts: (\d+), empty: (\d+)<', dom)
         self.assertIsNotNone(m, "the render check did not run")
         charts, empty = int(m.group(1)), int(m.group(2))
-        # 8 scalar figures, 2 angle figures, 2 plan views, 5 per case (4 cases).
-        self.assertEqual(charts, 8 + 2 + 2 + 5 * 4)
+        # 8 scalar figures, 2 angle figures, 2 plan views, per case 4 time/band figures and
+        # a force PDF per pair type in contact at the end (from its force_pdf.csv).
+        expected = 8 + 2 + 2
+        for c in s.demctl_json("list", "--sweep", sid)["cases"]:
+            pdfs = os.path.join(s.dir, "pdf-" + c["id"])
+            self.assertEqual(s.demctl("fetch", c["id"], "--out", pdfs, "--name",
+                                      "force_pdf.csv").returncode, 0)
+            with open(os.path.join(pdfs, "force_pdf.csv")) as f:
+                pairs = {line.split(",")[0] for line in f.read().splitlines()[1:]}
+            expected += 4 + len(pairs)
+        self.assertEqual(charts, expected)
         self.assertEqual(empty, 0)
         with open(netlog) as f:
             log = json.load(f)
