@@ -1,5 +1,7 @@
 #include "client/format.h"
 
+#include "client/report/svg_chart.h"
+
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
@@ -7,13 +9,7 @@
 
 namespace dem::cli {
 
-namespace {
-std::string Fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-}  // namespace
+using report::Fmt;
 
 std::string StateName(v1::JobState s) {
   switch (s) {

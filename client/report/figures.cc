@@ -11,12 +11,6 @@
 namespace dem::report {
 namespace {
 
-std::string Fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 std::string CaseTitle(const v1::CaseResult& c) {
   return Fmt("%g°", c.case_().spec().slope_deg()) + Fmt(", %g %% stone", c.case_().spec().stone_pct()) +
          " (" + c.case_().id() + ")";

@@ -13,12 +13,6 @@
 namespace dem::report {
 namespace {
 
-std::string Fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
 std::string MeanStd(const v1::GroupStats& g, const std::string& k, const char* f) {
   auto m = g.mean().find(k), s = g.std().find(k);
   if (m == g.mean().end() || !std::isfinite(m->second)) return "–";

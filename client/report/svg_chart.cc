@@ -76,6 +76,12 @@ std::string Marker(int shape, double x, double y, const char* colour) {
 
 }  // namespace
 
+std::string Fmt(const char* format, double v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, v);
+  return buf;
+}
+
 std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {

@@ -58,6 +58,8 @@ class SvgChart {
   bool x_fixed_ = false, y_fixed_ = false, equal_ = false;
 };
 
+// One number through a printf format ("%.3f"), as a string.
+std::string Fmt(const char* format, double v);
 // Escapes &, <, >, " for SVG and HTML text.
 std::string Escape(const std::string& s);
 
