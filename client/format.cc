@@ -1,11 +1,11 @@
 #include "client/format.h"
 
-#include "client/report/svg_chart.h"
-
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
 #include <cstdio>
+
+#include "client/report/svg_chart.h"
 
 namespace dem::cli {
 
