@@ -11,6 +11,7 @@
 #include <sys/file.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -87,7 +88,12 @@ std::string ParseFlags(int argc, char** argv, Flags* f, bool* help) {
       *help = true;
       return "";
     }
-    if (i + 1 >= argc) return a.rfind("--", 0) == 0 ? a + " needs a value" : "unknown argument " + a;
+    static const char* const kFlags[] = {
+        "--listen", "--data", "--local-workers", "--worker-threads", "--worker-binary",
+        "--tokens", "--tls-cert", "--tls-key", "--lease-seconds", "--max-attempts", "--log-level"};
+    if (std::find(std::begin(kFlags), std::end(kFlags), a) == std::end(kFlags))
+      return (a.rfind("-", 0) == 0 ? "unknown option " : "unexpected argument ") + a;
+    if (i + 1 >= argc) return a + " needs a value";
     const std::string v = argv[++i];
     auto to_int = [&](int lo, int* out) -> std::string {
       char* end = nullptr;
@@ -113,8 +119,6 @@ std::string ParseFlags(int argc, char** argv, Flags* f, bool* help) {
       f->lease_seconds = std::strtod(v.c_str(), &end);
       if (*end != '\0' || !(f->lease_seconds >= 1 && f->lease_seconds <= 3600))
         err = "--lease-seconds = \"" + v + "\": expected seconds in [1, 3600]";
-    } else {
-      return "unknown option " + a;
     }
     if (!err.empty()) return err;
   }
