@@ -111,8 +111,10 @@ PY
 echo "container test: restarting the demd container"
 podman restart -t 20 "$TAG-demd" >/dev/null 2>>"$SECRETS/podman.log"
 wait_health
-podman logs "$TAG-demd" 2>&1 | grep -q "received SIGTERM" || fail "demd did not see SIGTERM"
-podman logs "$TAG-demd" 2>&1 | grep -q "demd: stopped" || fail "demd did not stop cleanly"
+# (Into a file first: with pipefail, grep -q closing the pipe early would fail the pipeline.)
+podman logs "$TAG-demd" > "$SECRETS/demd.log" 2>&1
+grep -q "received SIGTERM" "$SECRETS/demd.log" || fail "demd did not see SIGTERM"
+grep -q "demd: stopped" "$SECRETS/demd.log" || fail "demd did not stop cleanly"
 "$DEMCTL" results "$SWEEP" --json > "$SECRETS/after.json"
 python3 - "$SECRETS/before.json" "$SECRETS/after.json" <<'PY' || fail "results after the restart differ"
 import json, sys
