@@ -120,17 +120,21 @@ std::string OutlineFigure(const std::vector<const v1::CaseResult*>& cases,
   ch.Add(Shape{{-chute_w / 2, chute_w / 2, chute_w / 2, -chute_w / 2},
                {chute_y, chute_y, 0, 0}, 6, true, ""});
   ch.Add(RefLine{false, 0, "toe line"});
+  // One style per stone content; its replicates share it (the legend names it once).
   double max_y = 0.5;
-  int k = 0;
+  std::map<double, int> style_of;
   for (const v1::CaseResult* c : cases) {
+    const double stone = c->case_().spec().stone_pct();
+    const bool first = style_of.count(stone) == 0;
+    if (first) style_of.emplace(stone, static_cast<int>(style_of.size()));
     Shape s;
     for (const v1::Point2& p : c->result().outline()) {
       s.x.push_back(p.x_m());
       s.y.push_back(p.y_m());
       max_y = std::max(max_y, p.y_m());
     }
-    s.style = k++;
-    s.label = Fmt("%g %% stone", c->case_().spec().stone_pct());
+    s.style = style_of[stone];
+    if (first) s.label = Fmt("%g %% stone", stone);
     ch.Add(s);
   }
   ch.XRange(-plate_w / 2 - 0.05, plate_w / 2 + 0.05);

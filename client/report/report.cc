@@ -132,11 +132,10 @@ std::string SweepReportHtml(const SweepBundle& b) {
   }
   h += "</table>";
 
-  // Plan views, one per slope (first replicate of each stone content).
+  // Plan views, one per slope: every deposit (all replicates) of that slope.
   std::map<double, std::vector<const v1::CaseResult*>> by_slope;
   for (const CaseBundle& c : b.cases)
-    if (c.result.has_result() && c.result.case_().spec().replicate() == 0)
-      by_slope[c.result.case_().spec().slope_deg()].push_back(&c.result);
+    if (c.result.has_result()) by_slope[c.result.case_().spec().slope_deg()].push_back(&c.result);
   h += "<h2>Deposit outlines on the base plate (plan view, Fig. 15)</h2><div class=\"grid\">";
   for (const auto& [slope, cases] : by_slope)
     h += "<div>" + OutlineFigure(cases, Fmt("Outlines at θ = %g°", slope)) + "</div>";
