@@ -76,6 +76,7 @@ struct RenewOutcome {
   bool lost = false;             // the lease is not (or no longer) this one
   bool cancel_requested = false;
   int64_t deadline_ms = 0;
+  int64_t sweep_id = 0;          // the case's sweep (0: none), for notifying watchers
 };
 
 class JobStore {

@@ -448,10 +448,13 @@ Result<RenewOutcome> SqliteJobStore::Renew(int64_t case_id, const std::string& l
     h.Int(1, case_id).Int(2, now).Blob(3, progress);
     DEM_RETURN_IF_ERROR(h.Run());
   }
-  Stmt c(db_, "SELECT cancel_requested FROM cases WHERE id = ?");
+  Stmt c(db_, "SELECT cancel_requested, IFNULL(sweep_id, 0) FROM cases WHERE id = ?");
   c.Int(1, case_id);
   Status st;
-  if (c.Next(&st)) out.cancel_requested = c.ColInt(0) != 0;
+  if (c.Next(&st)) {
+    out.cancel_requested = c.ColInt(0) != 0;
+    out.sweep_id = c.ColInt(1);
+  }
   DEM_RETURN_IF_ERROR(st);
   out.deadline_ms = now + duration_ms;
   DEM_RETURN_IF_ERROR(txn.Commit());

@@ -82,10 +82,7 @@ grpc::Status WorkerServiceImpl::StreamProgress(
     reply.set_cancel(renewed.cancel_requested);
     reply.set_lease_lost(renewed.lost);
     reply.set_deadline_unix_ms(renewed.deadline_ms);
-    if (!renewed.lost) {
-      DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
-      b_->hub->Notify(id, rec.sweep_id);
-    }
+    if (!renewed.lost) b_->hub->Notify(id, renewed.sweep_id);
     if (!stream->Write(reply)) break;
   }
   return grpc::Status::OK;

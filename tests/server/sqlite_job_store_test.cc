@@ -176,6 +176,7 @@ TEST_F(StoreTest, CancelEndsQueuedCasesAndFlagsRunningOnes) {
   EXPECT_EQ(s->counts[static_cast<int>(CaseState::kRunning)], 1);
   auto r = store_->Renew((*running)->id, (*running)->lease_id, "", false, 30, 1000);
   EXPECT_TRUE(r->cancel_requested);
+  EXPECT_EQ(r->sweep_id, sweep->id);
   auto f = store_->Fail((*running)->id, (*running)->lease_id, "stopped",
                         JobStore::FailKind::kRetry, 3, 40);
   EXPECT_EQ(f->state, CaseState::kCancelled);
