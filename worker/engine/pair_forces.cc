@@ -112,16 +112,37 @@ class PairLoop {
       }
       LaneContactOut<Pack> out;
       HertzMindlinLanes<kRolling>(in, dt_, tensile_, out);
+      // Out of the lanes through whole-pack stores read back one double at a time: building
+      // a lane's Vec3 straight from the packs let GCC load two lanes' halves with one 16-byte
+      // load across two stores, which stalls store-to-load forwarding (11 % of the loop).
+      alignas(8 * kLanes) double o[kOutRows][kLanes];
+      Store(o, kShear, out.shear);
+      Store(o, kForce, out.force);
+      Store(o, kTorqueI, out.torque_i);
+      Store(o, kTorqueJ, out.torque_j);
+      Store(o, kFt, out.ft);
+      Store(o, kN, out.n);
+      *reinterpret_cast<Pack*>(o[kFn]) = out.fn;
+      *reinterpret_cast<Pack*>(o[kOverlap]) = out.overlap;
       for (int l = 0; l < kLanes; ++l) {
-        const int kk = k[q + l];
-        hist_[kk].shear = Get(out.shear, l);
-        ContactForce cf;
-        cf.force = Get(out.force, l);
-        cf.torque_i = Get(out.torque_i, l);
-        cf.torque_j = Get(out.torque_j, l);
-        cf.fn = out.fn[l];
-        cf.ft = Get(out.ft, l);
-        Apply(i[q + l], other_[kk], cf, Get(out.n, l), out.overlap[l]);
+        const int kk = k[q + l], a = i[q + l], b = other_[kk];
+        hist_[kk].shear = Load(o, kShear, l);
+        const Vec3 force = Load(o, kForce, l);
+        main_[a].f += force;
+        main_[a].t += Load(o, kTorqueI, l);
+        SphereLoad* dst = Dst(b);
+        dst[b].f -= force;
+        dst[b].t += Load(o, kTorqueJ, l);
+        ++contacts_;
+        if (stats_) {
+          ContactForce cf;
+          cf.force = force;
+          cf.torque_i = Load(o, kTorqueI, l);
+          cf.torque_j = Load(o, kTorqueJ, l);
+          cf.fn = o[kFn][l];
+          cf.ft = Load(o, kFt, l);
+          Record(a, b, cf, Load(o, kN, l), o[kOverlap][l]);
+        }
       }
     }
     return q;
@@ -162,38 +183,57 @@ class PairLoop {
     Apply(a, b, cf, g.n, g.overlap);
   }
 
+  // Where the partner's load goes: the main array when this thread owns it, else the buffer.
+  [[gnu::always_inline]] SphereLoad* Dst(int b) {
+    if (b >= i0_ && b < i1_) return main_;
+    lo_ = std::min(lo_, b);
+    hi_ = std::max(hi_, b);
+    return mine_;
+  }
+
   [[gnu::always_inline]] void Apply(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
     main_[a].f += cf.force;
     main_[a].t += cf.torque_i;
-    SphereLoad* dst = main_;
-    if (b < i0_ || b >= i1_) {
-      dst = mine_;
-      lo_ = std::min(lo_, b);
-      hi_ = std::max(hi_, b);
-    }
+    SphereLoad* dst = Dst(b);
     dst[b].f -= cf.force;
     dst[b].t += cf.torque_j;
     ++contacts_;
-    if (stats_) {
-      (*stats_)[e_.PairType(kin_[a].group, kin_[b].group)].Add(cf, n, overlap);
-      if (records_) {
-        ContactRecord rec;
-        rec.group_a = kin_[a].group;
-        rec.group_b = kin_[b].group;
-        rec.normal_force = {cf.fn * n.x, cf.fn * n.y, cf.fn * n.z};
-        rec.tangential_force = {cf.ft.x, cf.ft.y, cf.ft.z};
-        rec.overlap = overlap;
-        records_->push_back(rec);
-      }
+    if (stats_) Record(a, b, cf, n, overlap);
+  }
+
+  // The contact's statistics and, when asked for, its record.
+  [[gnu::noinline]] void Record(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
+    (*stats_)[e_.PairType(kin_[a].group, kin_[b].group)].Add(cf, n, overlap);
+    if (records_) {
+      ContactRecord rec;
+      rec.group_a = kin_[a].group;
+      rec.group_b = kin_[b].group;
+      rec.normal_force = {cf.fn * n.x, cf.fn * n.y, cf.fn * n.z};
+      rec.tangential_force = {cf.ft.x, cf.ft.y, cf.ft.z};
+      rec.overlap = overlap;
+      records_->push_back(rec);
     }
   }
+
 
   static void Put(V3<Pack>& p, int l, Vec3 v) {
     p.x[l] = v.x;
     p.y[l] = v.y;
     p.z[l] = v.z;
   }
-  static Vec3 Get(const V3<Pack>& p, int l) { return {p.x[l], p.y[l], p.z[l]}; }
+  // Rows of the lanes' output, one double per lane each.
+  enum Row {
+    kShear = 0, kForce = 3, kTorqueI = 6, kTorqueJ = 9, kFt = 12, kN = 15, kFn = 18,
+    kOverlap = 19, kOutRows = 20
+  };
+  static void Store(double (*o)[kLanes], int row, const V3<Pack>& p) {
+    *reinterpret_cast<Pack*>(o[row]) = p.x;
+    *reinterpret_cast<Pack*>(o[row + 1]) = p.y;
+    *reinterpret_cast<Pack*>(o[row + 2]) = p.z;
+  }
+  static Vec3 Load(const double (*o)[kLanes], int row, int l) {
+    return {o[row][l], o[row + 1][l], o[row + 2][l]};
+  }
 
   Engine& e_;
   SphereLoad* __restrict main_;
