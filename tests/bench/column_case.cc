@@ -33,8 +33,9 @@ ClumpTemplate Tetra() {
 }
 
 std::unique_ptr<Simulation> MakeSim(int threads, bool clumps, double ly, int* tmpl,
-                                    double skin = 0.001) {
+                                    double skin = 0.001, SimdLevel simd = SimdLevel::kAuto) {
   SimulationOptions so;
+  so.simd = simd;
   so.time_step = kDt;
   so.skin = skin;
   so.threads = threads;
@@ -177,7 +178,7 @@ Result<Column> BuildSettledColumn(const ColumnOptions& o) {
       settled.push_back({b.position, b.velocity, b.angular_velocity, b.orientation});
     if (!cache.empty()) SaveCache(cache, settled);
   }
-  col.sim = MakeSim(o.threads, o.clumps, kColumnWidth * tiles, &tmpl, o.skin);
+  col.sim = MakeSim(o.threads, o.clumps, kColumnWidth * tiles, &tmpl, o.skin, o.simd);
   for (int t = 0; t < tiles; ++t) {
     for (const Placed& p : settled) {
       BodyInit b;

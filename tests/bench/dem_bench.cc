@@ -20,13 +20,15 @@ int Usage(const char* why) {
   if (why) std::fprintf(stderr, "dem-bench: %s\n", why);
   std::fprintf(stderr,
                "usage: dem-bench column-collapse --spheres N --steps S --threads T [--clumps]\n"
-               "                 [--settle-steps K] [--cache DIR] [--skin M]\n"
+               "                 [--settle-steps K] [--cache DIR] [--skin M] [--simd W]\n"
                "  --spheres N       spheres, a multiple of 20000 (default 20000)\n"
                "  --steps S         timed collapse steps (default 20000)\n"
                "  --threads T       OpenMP threads for the timed run (default 1)\n"
                "  --clumps          the same mass as 4-sphere tetrahedral clumps (d 4 mm)\n"
                "  --skin M          Verlet skin of the timed run in metres (default 0.001, as the\n"
                "                    LIGGGHTS case)\n"
+               "  --simd W          contact kernel width: auto (default: the widest this CPU\n"
+               "                    has), sse2, avx2 or avx512; all give the same bits\n"
                "  --settle-steps K  settling steps before the gate opens (default 30000)\n"
                "  --cache DIR       where settled columns are kept (default $XDG_CACHE_HOME or\n"
                "                    ~/.cache/demsvc; 'none' disables)\n");
@@ -73,6 +75,17 @@ int main(int argc, char** argv) {
       if (k + 1 >= argc || !(std::strtod(argv[k + 1], nullptr) > 0))
         return Usage("--skin needs a length > 0 in metres");
       o.skin = std::strtod(argv[++k], nullptr);
+    } else if (a == "--simd") {
+      const std::string w = k + 1 < argc ? argv[k + 1] : "";
+      bool known = false;
+      for (dem::SimdLevel l : {dem::SimdLevel::kAuto, dem::SimdLevel::kSse2, dem::SimdLevel::kAvx2,
+                               dem::SimdLevel::kAvx512})
+        if (w == dem::SimdName(l)) {
+          o.simd = l;
+          known = true;
+        }
+      if (!known) return Usage("--simd needs one of auto, sse2, avx2, avx512");
+      ++k;
     } else if (a == "--clumps") {
       o.clumps = true;
     } else if (a == "--cache") {
@@ -103,9 +116,12 @@ int main(int argc, char** argv) {
   }
   dem::Simulation& sim = *col->sim;
   dem::bench::RemoveGate(*col);
-  std::printf("# case: column-collapse %s bodies=%d spheres=%d threads=%ld dt=%.4g s skin=%.4g m\n",
-              o.clumps ? "clumps" : "spheres", sim.num_bodies(), sim.num_spheres(), threads,
-              sim.time_step(), sim.options().skin);
+  std::printf(
+      "# case: column-collapse %s bodies=%d spheres=%d threads=%ld simd=%s (%d lanes) dt=%.4g s "
+      "skin=%.4g m\n",
+      o.clumps ? "clumps" : "spheres", sim.num_bodies(), sim.num_spheres(), threads,
+      dem::SimdName(sim.simd_level()), dem::SimdLanes(sim.simd_level()), sim.time_step(),
+      sim.options().skin);
   if (col->settle_seconds > 0) std::printf("# settled in %.1f s\n", col->settle_seconds);
   const long builds0 = sim.neighbor_builds();
   double contact_sum = 0;

@@ -30,9 +30,11 @@ struct Pile {
 };
 
 Pile BuildPile(int threads, int nx, int ny, int nz, bool clumps, bool moving_wall,
-               int sort_every = 1000) {
+               int sort_every = 1000, RollingModel rolling = RollingModel::kEpsd,
+               SimdLevel simd = SimdLevel::kAuto) {
   SimulationOptions o;
   o.threads = threads;
+  o.simd = simd;
   o.sort_every = sort_every;
   o.skin =
       0.1e-3;  // small skin: the lists are rebuilt (histories transferred) every few dozen steps
@@ -47,7 +49,7 @@ Pile BuildPile(int threads, int nx, int ny, int nz, bool clumps, bool moving_wal
   ip.restitution = 0.5;
   ip.sliding_friction = 0.5;
   ip.rolling_friction = 0.05;
-  ip.rolling_model = RollingModel::kEpsd;  // carries rolling history too
+  ip.rolling_model = rolling;  // EPSD (the default here) carries rolling history too
   sim.SetDefaultInteraction(ip);
   const double reach = 1.3e-3, spacing = 2 * reach;
   ClumpTemplate big, small, two, three;
@@ -146,6 +148,38 @@ TEST(DeterminismTest, SameThreadCountIsBitIdentical) {
   EXPECT_EQ(a.sim->neighbor_builds(), b.sim->neighbor_builds());
   std::printf("  2000 spheres, %ld steps: %d contacts, %ld list builds, identical\n", a.sim->step(),
               a.sim->num_contacts(), a.sim->neighbor_builds());
+}
+
+// The contact loop's SSE2, AVX2 and AVX-512 builds (2, 4, 8 contacts per instruction) are
+// the same arithmetic lane by lane and apply contacts in the same order: bit-identical runs.
+// With the cdt_liggghts rolling model every contact goes through the lane kernel (EPSD would
+// take the scalar one), and with clumps some lanes mix sphere species.
+TEST(DeterminismTest, EverySimdWidthGivesTheSameBits) {
+  EXPECT_TRUE(SimdAvailable(BestSimd()));
+  EXPECT_TRUE(SimdAvailable(SimdLevel::kAuto));
+  std::vector<SimdLevel> levels;
+  for (SimdLevel l : {SimdLevel::kSse2, SimdLevel::kAvx2, SimdLevel::kAvx512})
+    if (SimdAvailable(l)) levels.push_back(l);
+  ASSERT_FALSE(levels.empty());
+  for (bool clumps : {false, true}) {
+    std::vector<Pile> piles;
+    for (SimdLevel l : levels) {
+      piles.push_back(BuildPile(2, kNx, kNy, kNz, clumps, true, 1000, RollingModel::kCdtLiggghts, l));
+      EXPECT_EQ(piles.back().sim->simd_level(), l);
+    }
+    for (Pile& p : piles) p.sim->Run(1500);
+    EXPECT_GT(piles[0].sim->num_contacts(), clumps ? 100 : 1000);  // measured 219, 4615
+    for (size_t k = 1; k < piles.size(); ++k) {
+      const Diff d = Compare(piles[0].sim->TakeSnapshot(), piles[k].sim->TakeSnapshot());
+      EXPECT_EQ(d.differing, 0) << SimdName(levels[k]) << " against " << SimdName(levels[0])
+                                << (clumps ? ", clumps" : ", spheres");
+      EXPECT_EQ(piles[k].sim->num_contacts(), piles[0].sim->num_contacts());
+    }
+    std::printf("  %s, 1500 steps, %d contacts: identical under", clumps ? "clumps" : "spheres",
+                piles[0].sim->num_contacts());
+    for (SimdLevel l : levels) std::printf(" %s (%d lanes)", SimdName(l), SimdLanes(l));
+    std::printf("\n");
+  }
 }
 
 TEST(DeterminismTest, OneVersusTwoThreadsAgreeWithinRounding) {

@@ -155,6 +155,11 @@ Status Engine::Initialize() {
     if (kin.group < 0 || kin.group > 1000)
       return Status::InvalidArgument("group must be in [0, 1000], got " +
                                      std::to_string(kin.group));
+  if (!SimdAvailable(opt.simd))
+    return Status::InvalidArgument(std::string("options: simd ") + SimdName(opt.simd) +
+                                   " is not available on this CPU or in this build (best: " +
+                                   SimdName(BestSimd()) + ")");
+  simd = opt.simd == SimdLevel::kAuto ? BestSimd() : opt.simd;
   num_mat = materials.size();
   pair_table = materials.BuildPairTable(opt.calibrate_restitution, opt.allow_tensile_normal);
   with_rolling = false;

@@ -113,6 +113,7 @@ class Engine {
   double dt = 0, t_rayleigh = 0, skin = 0, time = 0;
   long step = 0;
   int threads = 1;
+  SimdLevel simd = SimdLevel::kSse2;  // resolved from opt.simd by Initialize
   // Velocities are stored half a step behind (the closing half kick of the last step not yet
   // applied) once the first step has run; see Engine::Step.
   bool half_kick_pending = false;

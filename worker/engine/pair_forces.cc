@@ -1,313 +1,120 @@
-// Engine::PairForces: the sphere-sphere contact loop.
-//
-// Per thread, over its contiguous range of owners: pass 1 (branch-free) collects the list
-// pairs that touch into a block; pass 2 runs the contacts of the block kLanes at a time through
-// HertzMindlinLanes. A group falls back to one contact at a time through HertzMindlin when a
-// lane needs what the lane kernel does not do (EPSD rolling, a rolling model other than the
-// run's usual one, spheres without a species). Forces on the thread's own owners go straight
-// into the main array; those on partners owned by another thread (near the ends of the range)
-// into the thread's buffer, added in a fixed order after the loop.
+// Engine::PairForces: the sphere-sphere contact loop (pair_loop-inl.h), compiled for SSE2
+// (2 lanes, any x86-64), AVX2 (4) and AVX-512 (8), the widest the CPU has chosen at run time.
+// The three give the same bits: each lane is IEEE arithmetic without FMA contraction (this
+// file is built with -ffp-contract=off) and contacts are applied in the same order.
 #include <omp.h>
 
 #include <algorithm>
 #include <cmath>
+#include <vector>
+
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 #include "worker/engine/engine.h"
-#include "worker/engine/hertz_mindlin_lanes.h"
+
+// Which widths this build has. The generic x86-64 build (SSE2) adds AVX2 and AVX-512 regions
+// and picks at run time. A build that already targets AVX or wider for everything
+// (DEMSVC_NATIVE) has one width, the widest its flags allow; so does a non-x86 build (2 lanes
+// of the compiler's generic vectors).
+#if defined(__x86_64__) && !defined(__AVX__)
+#define DEMSVC_DISPATCH_X86 1
+#define DEMSVC_LANES 2
+#define DEMSVC_BASE_LEVEL kSse2
+#elif defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
+#define DEMSVC_LANES 8
+#define DEMSVC_BASE_LEVEL kAvx512
+#elif defined(__AVX2__)
+#define DEMSVC_LANES 4
+#define DEMSVC_BASE_LEVEL kAvx2
+#else
+#define DEMSVC_LANES 2
+#define DEMSVC_BASE_LEVEL kSse2
+#endif
+
+#define DEMSVC_SIMD_NS simd_base
+#include "worker/engine/lanes-inl.h"
+#include "worker/engine/hertz_mindlin_lanes-inl.h"
+#include "worker/engine/pair_loop-inl.h"
+#undef DEMSVC_LANES
+#undef DEMSVC_SIMD_NS
+
+#if defined(DEMSVC_DISPATCH_X86)
+#pragma GCC push_options
+#pragma GCC target("avx2")
+#define DEMSVC_LANES 4
+#define DEMSVC_SIMD_NS simd4
+#include "worker/engine/lanes-inl.h"
+#include "worker/engine/hertz_mindlin_lanes-inl.h"
+#include "worker/engine/pair_loop-inl.h"
+#undef DEMSVC_LANES
+#undef DEMSVC_SIMD_NS
+#pragma GCC pop_options
+
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512dq,avx512vl")
+#define DEMSVC_LANES 8
+#define DEMSVC_SIMD_NS simd8
+#include "worker/engine/lanes-inl.h"
+#include "worker/engine/hertz_mindlin_lanes-inl.h"
+#include "worker/engine/pair_loop-inl.h"
+#undef DEMSVC_LANES
+#undef DEMSVC_SIMD_NS
+#pragma GCC pop_options
+#endif
 
 namespace dem {
-namespace {
 
-// Touching list pairs gathered before they are computed: enough for the lanes to stay full,
-// few enough that the owners' data is still in L1 when pass 2 reads it.
-constexpr int kBlock = 64;
-// How many contacts ahead pass 2 prefetches.
-constexpr int kPrefetch = 4 * kLanes;
+bool SimdAvailable(SimdLevel level) {
+  if (level == SimdLevel::kAuto || level == SimdLevel::DEMSVC_BASE_LEVEL) return true;
+#if defined(DEMSVC_DISPATCH_X86)
+  __builtin_cpu_init();
+  if (level == SimdLevel::kAvx2) return __builtin_cpu_supports("avx2");
+  if (level == SimdLevel::kAvx512)
+    return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+           __builtin_cpu_supports("avx512vl");
+#endif
+  return false;
+}
 
-class PairLoop {
- public:
-  PairLoop(Engine& e, int tid)
-      : e_(e),
-        main_(e.s.load.data()),
-        mine_(e.threads > 1 ? e.buf[tid].data() : e.s.load.data()),
-        kin_(e.s.k.data()),
-        pos_(e.s.p.data()),
-        other_(e.pairs.other.data()),
-        hist_(e.pairs.hist.data()),
-        rolling_(e.with_rolling ? e.pairs.rolling.data() : nullptr),
-        species_(e.species_table.data()),
-        ns_(e.num_species),
-        nm_(e.num_mat),
-        i0_(e.thread_begin[tid]),
-        i1_(e.thread_begin[tid + 1]),
-        dt_(e.dt),
-        tensile_(e.opt.allow_tensile_normal),
-        stats_(e.stats_requested ? &e.stats_acc[tid] : nullptr),
-        records_(e.records_valid ? &e.records[tid] : nullptr) {}
+SimdLevel BestSimd() {
+  for (SimdLevel l : {SimdLevel::kAvx512, SimdLevel::kAvx2})
+    if (SimdAvailable(l)) return l;
+  return SimdLevel::DEMSVC_BASE_LEVEL;
+}
 
-  // Computes the touching pairs (k[q], owner i[q]), q < m.
-  void Run(const int* k, const int* i, int m) {
-    int q = 0;
-    switch (e_.lane_rolling) {
-      case RollingModel::kNone: q = Lanes<RollingModel::kNone>(k, i, m); break;
-      case RollingModel::kCdt: q = Lanes<RollingModel::kCdt>(k, i, m); break;
-      case RollingModel::kCdtLiggghts: q = Lanes<RollingModel::kCdtLiggghts>(k, i, m); break;
-      case RollingModel::kEpsd: break;
-    }
-    for (; q < m; ++q) One(k[q], i[q]);
+const char* SimdName(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::kAuto: return "auto";
+    case SimdLevel::kSse2: return "sse2";
+    case SimdLevel::kAvx2: return "avx2";
+    case SimdLevel::kAvx512: return "avx512";
   }
+  return "?";
+}
 
-  int contacts() const { return contacts_; }
-  int lo() const { return lo_; }
-  int hi() const { return hi_; }
-
- private:
-  template <RollingModel kRolling>
-  int Lanes(const int* k, const int* i, int m) {
-    int q = 0;
-    for (; q + kLanes <= m; q += kLanes) {
-      // The partners' velocities and loads are the accesses that miss in a big system (the
-      // owners' stream in order, the positions were read by pass 1): ask for them ahead.
-      if (q + kPrefetch + kLanes <= m) {
-        for (int l = 0; l < kLanes; ++l) {
-          const int b = other_[k[q + kPrefetch + l]];
-          __builtin_prefetch(kin_ + b);
-          __builtin_prefetch(main_ + b, 1);
-        }
-      }
-      LaneContactIn<Pack> in{};  // (every lane is set below; {} keeps -Wmaybe-uninitialized quiet)
-      bool ok = true;
-      for (int l = 0; l < kLanes; ++l) {
-        const int kk = k[q + l], a = i[q + l], b = other_[kk];
-        const SpherePos& pa = pos_[a];
-        const SpherePos& pb = pos_[b];
-        const SphereKin& ka = kin_[a];
-        const SphereKin& kb = kin_[b];
-        const PairCoeffs& pc = e_.pair_table[ka.mat * nm_ + kb.mat];
-        ok &= (ka.species >= 0) & (kb.species >= 0) & (pc.rolling == kRolling);
-        const SpeciesPair& sp = species_[std::max(ka.species, 0) * ns_ + std::max(kb.species, 0)];
-        in.d.x[l] = pa.x.x - pb.x.x;
-        in.d.y[l] = pa.x.y - pb.x.y;
-        in.d.z[l] = pa.x.z - pb.x.z;
-        in.rs[l] = pa.r + pb.r;
-        in.r_i[l] = pa.r;
-        in.r_j[l] = pb.r;
-        in.r_eff[l] = sp.r_eff;
-        in.m_eff[l] = sp.m_eff;
-        Put(in.v_i, l, ka.v);
-        Put(in.w_i, l, ka.w);
-        Put(in.v_j, l, kb.v);
-        Put(in.w_j, l, kb.w);
-        Put(in.shear, l, hist_[kk].shear);
-        in.e_star[l] = pc.e_star;
-        in.g_star[l] = pc.g_star;
-        in.damp[l] = pc.damp;
-        in.damp_t[l] = pc.damp_ratio_t;
-        in.mu_s[l] = pc.mu_s;
-        in.mu_r[l] = pc.mu_r;
-      }
-      if (!ok) {  // a lane the lane kernel cannot do (never in a run of one particle kind)
-        for (int l = 0; l < kLanes; ++l) One(k[q + l], i[q + l]);
-        continue;
-      }
-      LaneContactOut<Pack> out;
-      HertzMindlinLanes<kRolling>(in, dt_, tensile_, out);
-      // Out of the lanes through whole-pack stores read back one double at a time: building
-      // a lane's Vec3 straight from the packs let GCC load two lanes' halves with one 16-byte
-      // load across two stores, which stalls store-to-load forwarding (11 % of the loop).
-      alignas(8 * kLanes) double o[kOutRows][kLanes];
-      Store(o, kShear, out.shear);
-      Store(o, kForce, out.force);
-      Store(o, kTorqueI, out.torque_i);
-      Store(o, kTorqueJ, out.torque_j);
-      Store(o, kFt, out.ft);
-      Store(o, kN, out.n);
-      *reinterpret_cast<Pack*>(o[kFn]) = out.fn;
-      *reinterpret_cast<Pack*>(o[kOverlap]) = out.overlap;
-      for (int l = 0; l < kLanes; ++l) {
-        const int kk = k[q + l], a = i[q + l], b = other_[kk];
-        hist_[kk].shear = Load(o, kShear, l);
-        const Vec3 force = Load(o, kForce, l);
-        main_[a].f += force;
-        main_[a].t += Load(o, kTorqueI, l);
-        SphereLoad* dst = Dst(b);
-        dst[b].f -= force;
-        dst[b].t += Load(o, kTorqueJ, l);
-        ++contacts_;
-        if (stats_) {
-          ContactForce cf;
-          cf.force = force;
-          cf.torque_i = Load(o, kTorqueI, l);
-          cf.torque_j = Load(o, kTorqueJ, l);
-          cf.fn = o[kFn][l];
-          cf.ft = Load(o, kFt, l);
-          Record(a, b, cf, Load(o, kN, l), o[kOverlap][l]);
-        }
-      }
-    }
-    return q;
+int SimdLanes(SimdLevel level) {
+  switch (level) {
+    case SimdLevel::kAvx2: return 4;
+    case SimdLevel::kAvx512: return 8;
+    case SimdLevel::kAuto: return SimdLanes(BestSimd());
+    case SimdLevel::kSse2: return 2;
   }
-
-  // One contact through the general kernel.
-  void One(int k, int a) {
-    const int b = other_[k];
-    const SpherePos& pa = pos_[a];
-    const SpherePos& pb = pos_[b];
-    const SphereKin& ka = kin_[a];
-    const SphereKin& kb = kin_[b];
-    const Vec3 d = pa.x - pb.x;
-    const double rs = pa.r + pb.r;
-    const double dist = std::sqrt(Norm2(d));
-    ContactGeometry g;
-    g.n = (1.0 / dist) * d;
-    g.overlap = rs - dist;
-    g.r_i = pa.r;
-    g.r_j = pb.r;
-    if (ka.species >= 0 && kb.species >= 0) {
-      const SpeciesPair& sp = species_[ka.species * ns_ + kb.species];
-      g.r_eff = sp.r_eff;
-      g.m_eff = sp.m_eff;
-    } else {
-      const double* mass = e_.s.mass.data();
-      g.r_eff = pa.r * pb.r / rs;
-      g.m_eff = mass[a] * mass[b] / (mass[a] + mass[b]);
-    }
-    g.v_i = ka.v;
-    g.w_i = ka.w;
-    g.v_j = kb.v;
-    g.w_j = kb.w;
-    g.wall = false;
-    ContactForce cf;
-    HertzMindlin(e_.pair_table[ka.mat * nm_ + kb.mat], g, dt_, tensile_, hist_[k],
-                 rolling_ ? rolling_ + k : nullptr, cf);
-    Apply(a, b, cf, g.n, g.overlap);
-  }
-
-  // Where the partner's load goes: the main array when this thread owns it, else the buffer.
-  [[gnu::always_inline]] SphereLoad* Dst(int b) {
-    if (b >= i0_ && b < i1_) return main_;
-    lo_ = std::min(lo_, b);
-    hi_ = std::max(hi_, b);
-    return mine_;
-  }
-
-  [[gnu::always_inline]] void Apply(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
-    main_[a].f += cf.force;
-    main_[a].t += cf.torque_i;
-    SphereLoad* dst = Dst(b);
-    dst[b].f -= cf.force;
-    dst[b].t += cf.torque_j;
-    ++contacts_;
-    if (stats_) Record(a, b, cf, n, overlap);
-  }
-
-  // The contact's statistics and, when asked for, its record.
-  [[gnu::noinline]] void Record(int a, int b, const ContactForce& cf, Vec3 n, double overlap) {
-    (*stats_)[e_.PairType(kin_[a].group, kin_[b].group)].Add(cf, n, overlap);
-    if (records_) {
-      ContactRecord rec;
-      rec.group_a = kin_[a].group;
-      rec.group_b = kin_[b].group;
-      rec.normal_force = {cf.fn * n.x, cf.fn * n.y, cf.fn * n.z};
-      rec.tangential_force = {cf.ft.x, cf.ft.y, cf.ft.z};
-      rec.overlap = overlap;
-      records_->push_back(rec);
-    }
-  }
-
-
-  static void Put(V3<Pack>& p, int l, Vec3 v) {
-    p.x[l] = v.x;
-    p.y[l] = v.y;
-    p.z[l] = v.z;
-  }
-  // Rows of the lanes' output, one double per lane each.
-  enum Row {
-    kShear = 0, kForce = 3, kTorqueI = 6, kTorqueJ = 9, kFt = 12, kN = 15, kFn = 18,
-    kOverlap = 19, kOutRows = 20
-  };
-  static void Store(double (*o)[kLanes], int row, const V3<Pack>& p) {
-    *reinterpret_cast<Pack*>(o[row]) = p.x;
-    *reinterpret_cast<Pack*>(o[row + 1]) = p.y;
-    *reinterpret_cast<Pack*>(o[row + 2]) = p.z;
-  }
-  static Vec3 Load(const double (*o)[kLanes], int row, int l) {
-    return {o[row][l], o[row + 1][l], o[row + 2][l]};
-  }
-
-  Engine& e_;
-  SphereLoad* __restrict main_;
-  SphereLoad* __restrict mine_;
-  const SphereKin* __restrict kin_;
-  const SpherePos* __restrict pos_;
-  const int* __restrict other_;
-  ContactHistory* __restrict hist_;
-  Vec3* rolling_;
-  const SpeciesPair* species_;
-  const int ns_, nm_, i0_, i1_;
-  const double dt_;
-  const bool tensile_;
-  std::vector<ContactAcc>* stats_;
-  std::vector<ContactRecord>* records_;
-  int contacts_ = 0;
-  int lo_ = 1 << 30, hi_ = -1;
-};
-
-}  // namespace
+  return 2;
+}
 
 void Engine::PairForces() {
+  int (*thread_pass)(Engine&, int) = simd_base::ThreadPairForces;
+#if defined(DEMSVC_DISPATCH_X86)
+  if (simd == SimdLevel::kAvx2) thread_pass = simd4::ThreadPairForces;
+  if (simd == SimdLevel::kAvx512) thread_pass = simd8::ThreadPairForces;
+#endif
   int contacts = 0;
 #pragma omp parallel num_threads(threads) reduction(+ : contacts)
   {
     const int tid = omp_get_thread_num();
-    PairLoop loop(*this, tid);
-    const int* __restrict other = pairs.other.data();
-    const int* __restrict start = pairs.start.data();
-    const SpherePos* __restrict pos = s.p.data();
-    ContactHistory* __restrict hist = pairs.hist.data();
-    uint8_t* __restrict active = pairs.active.data();
-    Vec3* rolling = with_rolling ? pairs.rolling.data() : nullptr;
-    std::vector<int> tk(2 * kBlock), ti(2 * kBlock);
-    int m = 0;
-    const int i0 = thread_begin[tid], i1 = thread_begin[tid + 1];
-    for (int i = i0; i < i1; ++i) {
-      const int k0 = start[i], k1 = start[i + 1];
-      if (k0 == k1) continue;
-      if (static_cast<int>(tk.size()) < m + k1 - k0) {
-        tk.resize(m + k1 - k0);
-        ti.resize(m + k1 - k0);
-      }
-      // Pass 1 (branch-free): which list pairs touch. Whether a pair touches is a coin toss in
-      // a flowing packing, so branching on it here would mispredict about half the time.
-      const SpherePos pa = pos[i];
-      for (int k = k0; k < k1; ++k) {
-        const SpherePos& pb = pos[other[k]];
-        const double rs = pa.r + pb.r;
-        const int t = Norm2(pa.x - pb.x) < rs * rs;
-        tk[m] = k;
-        ti[m] = i;
-        m += t;
-        if (active[k] & !t) {  // a contact ended: its history ends with it
-          hist[k] = ContactHistory{};
-          if (rolling) rolling[k] = Vec3{};
-        }
-        active[k] = static_cast<uint8_t>(t);
-      }
-      if (m >= kBlock) {
-        // Whole groups of lanes now; the rest waits for the next block.
-        const int done = m - m % kLanes;
-        loop.Run(tk.data(), ti.data(), done);
-        for (int q = done; q < m; ++q) {
-          tk[q - done] = tk[q];
-          ti[q - done] = ti[q];
-        }
-        m -= done;
-      }
-    }
-    loop.Run(tk.data(), ti.data(), m);
-    contacts = loop.contacts();
-    buf_lo[tid] = loop.lo();
-    buf_hi[tid] = loop.hi();
+    contacts = thread_pass(*this, tid);
 #pragma omp barrier
     // Fixed-order reduction of the buffered entries into the main arrays.
     if (threads > 1) {

@@ -157,6 +157,7 @@ double Simulation::rayleigh_time() const { return engine_->t_rayleigh; }
 int Simulation::num_bodies() const { return static_cast<int>(engine_->bodies.size()); }
 int Simulation::num_spheres() const { return static_cast<int>(engine_->s.size()); }
 int Simulation::num_contacts() const { return engine_->last_contacts; }
+SimdLevel Simulation::simd_level() const { return engine_->simd; }
 long Simulation::neighbor_builds() const { return engine_->builds; }
 Snapshot Simulation::TakeSnapshot() const { return engine_->TakeSnapshot(); }
 const SimulationOptions& Simulation::options() const { return engine_->opt; }

@@ -29,6 +29,14 @@
 
 namespace dem {
 
+// Vector width of the sphere-sphere contact kernel. All levels give bit-identical results;
+// they differ only in speed. kAuto = the widest this CPU and build have (BestSimd()).
+enum class SimdLevel { kAuto, kSse2, kAvx2, kAvx512 };
+bool SimdAvailable(SimdLevel level);  // on this CPU, in this build
+SimdLevel BestSimd();
+const char* SimdName(SimdLevel level);  // "auto", "sse2", "avx2", "avx512"
+int SimdLanes(SimdLevel level);         // contacts per instruction: 2, 4, 8
+
 struct SimulationOptions {
   Eigen::Vector3d gravity{0.0, 0.0, -9.81};  // m/s^2
   double time_step = 0.0;          // s; 0 = rayleigh_fraction x Rayleigh time of the smallest sphere
@@ -43,6 +51,7 @@ struct SimulationOptions {
   // 0 = never. Keeps neighbours close in memory as the material flows.
   int sort_every = 1000;
   int threads = 0;  // OpenMP threads; 0 = automatic (1 per 4000 spheres, at most OMP's default)
+  SimdLevel simd = SimdLevel::kAuto;  // Initialize fails if this CPU or build lacks it
   Status Validate() const;
 };
 
@@ -102,6 +111,7 @@ class Simulation {
   int num_bodies() const;
   int num_spheres() const;
   int num_contacts() const;      // sphere-sphere contacts with overlap at the last step
+  SimdLevel simd_level() const;  // the contact kernel's width in use (after Initialize)
   long neighbor_builds() const;
   Snapshot TakeSnapshot() const;
   const SimulationOptions& options() const;

@@ -159,9 +159,11 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   ProgressMeter meter(options.progress, o.progress_interval, sim, options.on_progress);
   if (options.progress != nullptr) {
     std::fprintf(options.progress,
-                 "%s: %d bodies, %d spheres, dt=%.4g s (%.3g x Rayleigh time %.4g s)\n",
+                 "%s: %d bodies, %d spheres, dt=%.4g s (%.3g x Rayleigh time %.4g s), "
+                 "contact kernel %s (%d lanes)\n",
                  scene.source.c_str(), summary.bodies, summary.spheres, dt,
-                 dt / summary.rayleigh_time, summary.rayleigh_time);
+                 dt / summary.rayleigh_time, summary.rayleigh_time, SimdName(sim.simd_level()),
+                 SimdLanes(sim.simd_level()));
   }
 
   if (scene.settle.enabled) {

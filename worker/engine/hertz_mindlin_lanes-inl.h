@@ -8,13 +8,12 @@
 // Why lanes: a contact's square roots and divisions (distance, its inverse, sqrt(R* a),
 // sqrt(Sn m*), the tangent-plane rescale, the Coulomb ratio, the rolling torque) share one
 // divide unit and one long dependency chain; packed, kLanes contacts share them.
-#ifndef DEMSVC_WORKER_ENGINE_HERTZ_MINDLIN_LANES_H_
-#define DEMSVC_WORKER_ENGINE_HERTZ_MINDLIN_LANES_H_
-
-#include "worker/engine/lanes.h"
-#include "worker/engine/material.h"
+//
+// No include guard: included after lanes-inl.h into the same DEMSVC_SIMD_NS (see there).
+// worker/engine/material.h must be included before.
 
 namespace dem {
+namespace DEMSVC_SIMD_NS {
 
 template <class T>
 struct LaneContactIn {
@@ -116,6 +115,5 @@ template <RollingModel kRolling, class T>
   }
 }
 
+}  // namespace DEMSVC_SIMD_NS
 }  // namespace dem
-
-#endif  // DEMSVC_WORKER_ENGINE_HERTZ_MINDLIN_LANES_H_
