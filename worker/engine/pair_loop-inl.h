@@ -74,16 +74,23 @@ class PairLoop {
           __builtin_prefetch(main_ + b, 1);
         }
       }
-      LaneContactIn<Pack> in{};  // (every lane is set below; {} keeps -Wmaybe-uninitialized quiet)
+      // Not value-initialised: every lane of every member is set below (zeroing it cost a
+      // 2 KB `rep stos` per group at 8 lanes).
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+      LaneContactIn<Pack> in;
       bool ok = true;
+      int pair_index[kLanes];
+      bool one_pair = true;  // every lane the same material pair (a run of one material)
       for (int l = 0; l < kLanes; ++l) {
         const int kk = k[q + l], a = i[q + l], b = other_[kk];
         const SpherePos& pa = pos_[a];
         const SpherePos& pb = pos_[b];
         const SphereKin& ka = kin_[a];
         const SphereKin& kb = kin_[b];
-        const PairCoeffs& pc = e_.pair_table[ka.mat * nm_ + kb.mat];
-        ok &= (ka.species >= 0) & (kb.species >= 0) & (pc.rolling == kRolling);
+        pair_index[l] = ka.mat * nm_ + kb.mat;
+        one_pair &= pair_index[l] == pair_index[0];
+        ok &= (ka.species >= 0) & (kb.species >= 0);
         const SpeciesPair& sp = species_[std::max(ka.species, 0) * ns_ + std::max(kb.species, 0)];
         in.d.x[l] = pa.x.x - pb.x.x;
         in.d.y[l] = pa.x.y - pb.x.y;
@@ -98,13 +105,29 @@ class PairLoop {
         Put(in.v_j, l, kb.v);
         Put(in.w_j, l, kb.w);
         Put(in.shear, l, hist_[kk].shear);
-        in.e_star[l] = pc.e_star;
-        in.g_star[l] = pc.g_star;
-        in.damp[l] = pc.damp;
-        in.damp_t[l] = pc.damp_ratio_t;
-        in.mu_s[l] = pc.mu_s;
-        in.mu_r[l] = pc.mu_r;
       }
+      if (one_pair) {
+        const PairCoeffs& pc = e_.pair_table[pair_index[0]];
+        ok &= pc.rolling == kRolling;
+        in.e_star = Splat(pc.e_star);
+        in.g_star = Splat(pc.g_star);
+        in.damp = Splat(pc.damp);
+        in.damp_t = Splat(pc.damp_ratio_t);
+        in.mu_s = Splat(pc.mu_s);
+        in.mu_r = Splat(pc.mu_r);
+      } else {
+        for (int l = 0; l < kLanes; ++l) {
+          const PairCoeffs& pc = e_.pair_table[pair_index[l]];
+          ok &= pc.rolling == kRolling;
+          in.e_star[l] = pc.e_star;
+          in.g_star[l] = pc.g_star;
+          in.damp[l] = pc.damp;
+          in.damp_t[l] = pc.damp_ratio_t;
+          in.mu_s[l] = pc.mu_s;
+          in.mu_r[l] = pc.mu_r;
+        }
+      }
+#pragma GCC diagnostic pop
       if (!ok) {  // a lane the lane kernel cannot do (never in a run of one particle kind)
         for (int l = 0; l < kLanes; ++l) One(k[q + l], i[q + l]);
         continue;
