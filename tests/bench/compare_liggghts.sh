@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # Runs LIGGGHTS (shared/bench/liggghts) and dem-bench on the same column-collapse cases, one
 # right after the other, each wrapped in timed.py so that runs disturbed by other processes are
-# flagged CONTENDED. Prints one line per run and a ratio table at the end.
+# flagged CONTENDED. Prints one line per run (also written to $OUT).
 # usage: tests/bench/compare_liggghts.sh [BUILD_DIR]   (env: CASES="20000 100000", NPS="1 2",
-#        CLUMPS=1 to add the clump variant, WORK=/tmp/liggghts_bench, SHARED=../shared)
+#        CLUMPS=1 to add the clump variant, WORK=/tmp/liggghts_bench, SHARED=../shared,
+#        SIMDS="auto sse2": dem-bench's contact kernel widths, each run after LIGGGHTS)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BUILD=${1:-$ROOT/build}
@@ -11,6 +12,7 @@ SHARED=${SHARED:-$ROOT/../shared}
 WORK=${WORK:-/tmp/liggghts_bench}
 CASES=${CASES:-"20000 100000"}
 NPS=${NPS:-"1 2"}
+SIMDS=${SIMDS:-"auto sse2"}
 TIMED=$SHARED/bench/liggghts/timed.py
 BENCH=$BUILD/tests/bench/dem-bench
 OUT=${OUT:-$WORK/compare.txt}
@@ -22,16 +24,22 @@ for n in $CASES; do
     CASES=$n NPS=$np WORK=$WORK bash "$SHARED/bench/liggghts/run.sh" > "$WORK/lig_${n}_$np.log" 2>&1
     lig=$(grep "LIGGGHTS N=$n ranks=$np" "$WORK/results/summary.txt" | tail -1)
     echo "$lig" | tee -a "$OUT"
-    ours=$("$TIMED" "dem-bench N=$n T=$np" "$np" "$BENCH" column-collapse --spheres "$n" \
-             --steps "$steps" --threads "$np" 2> "$WORK/ours_${n}_$np.err" | tail -1)
-    flag=$(tail -1 "$WORK/ours_${n}_$np.err")
-    echo "dem-bench N=$n threads=$np steps=$steps $ours [${flag#\# }]" | tee -a "$OUT"
+    for simd in $SIMDS; do
+      err=$WORK/ours_${n}_${np}_$simd.err
+      ours=$("$TIMED" "dem-bench N=$n T=$np simd=$simd" "$np" "$BENCH" column-collapse \
+               --spheres "$n" --steps "$steps" --threads "$np" --simd "$simd" 2> "$err" | tail -1)
+      flag=$(tail -1 "$err")
+      echo "dem-bench N=$n threads=$np simd=$simd steps=$steps $ours [${flag#\# }]" | tee -a "$OUT"
+    done
   done
 done
 if [ "${CLUMPS:-0}" = 1 ]; then
   WORK=$WORK/clumps bash "$SHARED/bench/liggghts-clumps/run.sh" > "$WORK/lig_clumps.log" 2>&1
   grep "LIGGGHTS-multisphere" "$WORK/clumps/results/summary.txt" | tail -1 | tee -a "$OUT"
-  ours=$("$TIMED" "dem-bench clumps T=1" 1 "$BENCH" column-collapse --spheres 20000 \
-           --steps 10000 --threads 1 --clumps 2> "$WORK/ours_clumps.err" | tail -2 | tr '\n' ' ')
-  echo "dem-bench clumps threads=1 steps=10000 $ours [$(tail -1 "$WORK/ours_clumps.err" | sed 's/^# //')]" | tee -a "$OUT"
+  for simd in $SIMDS; do
+    err=$WORK/ours_clumps_$simd.err
+    ours=$("$TIMED" "dem-bench clumps T=1 simd=$simd" 1 "$BENCH" column-collapse --spheres 20000 \
+             --steps 10000 --threads 1 --clumps --simd "$simd" 2> "$err" | tail -2 | tr '\n' ' ')
+    echo "dem-bench clumps threads=1 simd=$simd steps=10000 $ours [$(tail -1 "$err" | sed 's/^# //')]" | tee -a "$OUT"
+  done
 fi
