@@ -1,23 +1,10 @@
 cmake_minimum_required(VERSION 3.22)
 project(demsvc VERSION 0.1.0 LANGUAGES C CXX)
 
-# Version recorded in every result: git describe when built from a checkout.
-set(DEMSVC_VERSION_STRING "${PROJECT_VERSION}")
+# Version recorded in every result: worker/version.cmake writes it at build time (git
+# describe of the checkout, or this override for builds without one, e.g. the image).
 find_package(Git QUIET)
-if(GIT_FOUND AND EXISTS "${PROJECT_SOURCE_DIR}/.git")
-  execute_process(COMMAND ${GIT_EXECUTABLE} describe --always --dirty --tags
-                  WORKING_DIRECTORY ${PROJECT_SOURCE_DIR} OUTPUT_VARIABLE DEMSVC_GIT
-                  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-  if(DEMSVC_GIT)
-    set(DEMSVC_VERSION_STRING "${PROJECT_VERSION}+${DEMSVC_GIT}")
-  endif()
-endif()
-
-# Builds without a checkout (a container image) can pass the version in.
 set(DEMSVC_VERSION_OVERRIDE "" CACHE STRING "Version string to record instead of git describe")
-if(DEMSVC_VERSION_OVERRIDE)
-  set(DEMSVC_VERSION_STRING "${DEMSVC_VERSION_OVERRIDE}")
-endif()
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

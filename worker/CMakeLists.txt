@@ -39,7 +39,17 @@ file(GLOB DEM_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/sce
 list(REMOVE_ITEM DEM_SCENARIO_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/scenario/flume_params.cc)
 add_library(dem_scenario STATIC ${DEM_SCENARIO_SOURCES})
 target_link_libraries(dem_scenario PUBLIC dem_scene dem_analysis dem_params)
-target_compile_definitions(dem_scenario PRIVATE DEMSVC_VERSION="${DEMSVC_VERSION_STRING}")
+# The version header, regenerated on every build (see version.cmake).
+set(DEMSVC_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/demsvc_version.h)
+add_custom_target(demsvc_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DOUT=${DEMSVC_VERSION_HEADER}
+          -DBASE=${PROJECT_VERSION} -DOVERRIDE=${DEMSVC_VERSION_OVERRIDE} -DGIT=${GIT_EXECUTABLE}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/version.cmake
+  BYPRODUCTS ${DEMSVC_VERSION_HEADER}
+  COMMENT "Version header"
+  VERBATIM)
+add_dependencies(dem_scenario demsvc_version)
+target_include_directories(dem_scenario PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/generated)
 
 # The worker's side of the service: lease, run, stream progress, upload (gRPC).
 file(GLOB DEM_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cc)

@@ -8,9 +8,7 @@
 #include "worker/analysis/force_pdf.h"
 #include "worker/scene/json_writer.h"
 
-#ifndef DEMSVC_VERSION
-#define DEMSVC_VERSION "unknown"
-#endif
+#include "demsvc_version.h"  // DEMSVC_VERSION, generated at build time (worker/version.cmake)
 
 namespace dem::scenario {
 namespace {
