@@ -14,48 +14,161 @@ struct Cell {
   bool operator==(const Cell& o) const { return x == o.x && y == o.y && z == o.z; }
 };
 
-inline uint32_t HashCell(int x, int y, int z, uint32_t mask) {
-  const uint32_t h = static_cast<uint32_t>(x) * 73856093u ^ static_cast<uint32_t>(y) * 19349663u ^
-                     static_cast<uint32_t>(z) * 83492791u;
-  return (h ^ (h >> 13)) & mask;
+// Fibonacci hashing of the cell's coordinates (21 bits each, wrapped): the top `bits` bits of
+// the key times 2^64 / golden ratio. Neighbouring cells land far apart, so the linear probing
+// below stays short (the earlier xor-of-products hash clustered: half the build in probes).
+inline uint32_t HashCell(int x, int y, int z, int bits) {
+  const uint64_t key = (static_cast<uint64_t>(static_cast<uint32_t>(x) & 0x1FFFFFu)) |
+                       (static_cast<uint64_t>(static_cast<uint32_t>(y) & 0x1FFFFFu) << 21) |
+                       (static_cast<uint64_t>(static_cast<uint32_t>(z) & 0x1FFFFFu) << 42);
+  return static_cast<uint32_t>((key * 0x9E3779B97F4A7C15ull) >> (64 - bits));
 }
 
-// One size level: its spheres binned into a hashed grid (counting sort, ascending index).
+// One size level: its spheres sorted by cell (ascending index within a cell), with their
+// coordinates copied in that order (structure of arrays for the search loop). Cells are
+// indexed densely over the level's bounding box when that box holds at most a few cells per
+// sphere (a compact pile: a run of x-neighbouring cells is then one run of items, and no
+// look-up is hashed), else through a hash table of the occupied cells (a spread-out flow).
 struct Level {
   double r_max = 0, cell = 0, inv_cell = 0;
+  std::vector<int> members;       // sphere indices, ascending
+  std::vector<int> member_cell;   // cell id of each member
+  std::vector<int> cell_start;    // items of cell c: cell_start[c] .. cell_start[c + 1]
+  // Dense: cell id ((z - lo.z) * ny + y - lo.y) * nx + x - lo.x.
+  bool dense = false;
+  Cell lo{0, 0, 0};
+  int nx = 0, ny = 0, nz = 0;
+  // Hashed: occupied cells by id, the table maps a cell to its id (or -1), and for each cell
+  // the ids of the 27 around it (-1: empty), looked up once per cell rather than per sphere.
+  std::vector<Cell> cells;
+  int bits = 0;
   uint32_t mask = 0;
-  std::vector<int> members;       // sphere indices
-  std::vector<Cell> member_cell;  // parallel to items
-  std::vector<int> bucket_start;  // size mask + 2
-  std::vector<int> items;         // sphere indices sorted by bucket
-  std::vector<Cell> item_cell;
+  std::vector<int> table;
+  std::vector<int> around;
+  // Items: members by cell.
+  std::vector<int> item;
+  std::vector<double> ix, iy, iz, ir;
+  std::vector<int> iclump;
 
   Cell CellOf(Vec3 p) const {
     return {static_cast<int>(std::floor(p.x * inv_cell)),
             static_cast<int>(std::floor(p.y * inv_cell)),
             static_cast<int>(std::floor(p.z * inv_cell))};
   }
-  void Bin(const std::vector<Vec3>& x) {
-    uint32_t nb = 1;
-    while (nb < 2 * members.size() + 16) nb <<= 1;
-    mask = nb - 1;
-    bucket_start.assign(nb + 1, 0);
-    std::vector<uint32_t> key(members.size());
-    member_cell.resize(members.size());
-    for (size_t k = 0; k < members.size(); ++k) {
-      const Cell cc = CellOf(x[members[k]]);
-      member_cell[k] = cc;
-      key[k] = HashCell(cc.x, cc.y, cc.z, mask);
-      ++bucket_start[key[k] + 1];
+  int Find(Cell cc) const {
+    for (uint32_t h = HashCell(cc.x, cc.y, cc.z, bits);; h = (h + 1) & mask) {
+      const int id = table[h];
+      if (id < 0 || cells[id] == cc) return id;
     }
-    for (uint32_t b = 0; b < nb; ++b) bucket_start[b + 1] += bucket_start[b];
-    std::vector<int> fill(bucket_start.begin(), bucket_start.end() - 1);
-    items.resize(members.size());
-    item_cell.resize(members.size());
-    for (size_t k = 0; k < members.size(); ++k) {
-      const int pos = fill[key[k]]++;
-      items[pos] = members[k];
-      item_cell[pos] = member_cell[k];
+  }
+  // Calls f(p0, p1) for runs of items that together hold every item in cells [a, b].
+  template <class F>
+  void ForCells(Cell a, Cell b, F&& f) const {
+    if (dense) {
+      a = {std::max(a.x, lo.x), std::max(a.y, lo.y), std::max(a.z, lo.z)};
+      b = {std::min(b.x, lo.x + nx - 1), std::min(b.y, lo.y + ny - 1),
+           std::min(b.z, lo.z + nz - 1)};
+      if (a.x > b.x) return;
+      for (int z = a.z; z <= b.z; ++z)
+        for (int y = a.y; y <= b.y; ++y) {
+          const int row = ((z - lo.z) * ny + (y - lo.y)) * nx - lo.x;
+          f(cell_start[row + a.x], cell_start[row + b.x + 1]);
+        }
+      return;
+    }
+    for (int z = a.z; z <= b.z; ++z)
+      for (int y = a.y; y <= b.y; ++y)
+        for (int x = a.x; x <= b.x; ++x) {
+          const int c = Find({x, y, z});
+          if (c >= 0) f(cell_start[c], cell_start[c + 1]);
+        }
+  }
+  // Same as ForCells over the 27 cells around member k's cell.
+  template <class F>
+  void ForAround(int k, F&& f) const {
+    if (dense) {
+      const int c = member_cell[k];
+      const Cell cc{lo.x + c % nx, lo.y + (c / nx) % ny, lo.z + c / (nx * ny)};
+      ForCells({cc.x - 1, cc.y - 1, cc.z - 1}, {cc.x + 1, cc.y + 1, cc.z + 1}, f);
+      return;
+    }
+    const int* a = &around[27 * member_cell[k]];
+    for (int q = 0; q < 27; ++q)
+      if (a[q] >= 0) f(cell_start[a[q]], cell_start[a[q] + 1]);
+  }
+
+  void Bin(const std::vector<Vec3>& x, const std::vector<double>& r,
+           const std::vector<int>& clump) {
+    const size_t nm = members.size();
+    std::vector<Cell> mc(nm);
+    Cell hi{0, 0, 0};
+    for (size_t k = 0; k < nm; ++k) {
+      mc[k] = CellOf(x[members[k]]);
+      if (k == 0) lo = hi = mc[k];
+      lo = {std::min(lo.x, mc[k].x), std::min(lo.y, mc[k].y), std::min(lo.z, mc[k].z)};
+      hi = {std::max(hi.x, mc[k].x), std::max(hi.y, mc[k].y), std::max(hi.z, mc[k].z)};
+    }
+    auto extent = [](int a, int b) { return static_cast<double>(b) - a + 1; };
+    const double box = extent(lo.x, hi.x) * extent(lo.y, hi.y) * extent(lo.z, hi.z);
+    dense = nm > 0 && box <= 8.0 * static_cast<double>(nm) + 4096;
+    member_cell.resize(nm);
+    std::vector<int> count;
+    if (dense) {
+      nx = hi.x - lo.x + 1;
+      ny = hi.y - lo.y + 1;
+      nz = hi.z - lo.z + 1;
+      count.assign(static_cast<size_t>(nx) * ny * nz, 0);
+      for (size_t k = 0; k < nm; ++k) {
+        member_cell[k] = ((mc[k].z - lo.z) * ny + (mc[k].y - lo.y)) * nx + (mc[k].x - lo.x);
+        ++count[member_cell[k]];
+      }
+    } else {
+      bits = 4;
+      while ((1u << bits) < 2 * nm + 16) ++bits;
+      mask = (1u << bits) - 1;
+      table.assign(mask + 1, -1);
+      cells.clear();
+      for (size_t k = 0; k < nm; ++k) {
+        const Cell cc = mc[k];
+        uint32_t h = HashCell(cc.x, cc.y, cc.z, bits);
+        while (table[h] >= 0 && !(cells[table[h]] == cc)) h = (h + 1) & mask;
+        if (table[h] < 0) {
+          table[h] = static_cast<int>(cells.size());
+          cells.push_back(cc);
+          count.push_back(0);
+        }
+        member_cell[k] = table[h];
+        ++count[table[h]];
+      }
+    }
+    const size_t nc = count.size();
+    cell_start.assign(nc + 1, 0);
+    for (size_t c = 0; c < nc; ++c) cell_start[c + 1] = cell_start[c] + count[c];
+    std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
+    item.resize(nm);
+    ix.resize(nm);
+    iy.resize(nm);
+    iz.resize(nm);
+    ir.resize(nm);
+    iclump.resize(nm);
+    for (size_t k = 0; k < nm; ++k) {
+      const int pos = fill[member_cell[k]]++;
+      const int i = members[k];
+      item[pos] = i;
+      ix[pos] = x[i].x;
+      iy[pos] = x[i].y;
+      iz[pos] = x[i].z;
+      ir[pos] = r[i];
+      iclump[pos] = clump[i];
+    }
+    if (dense) return;
+    around.resize(27 * nc);
+    for (size_t c = 0; c < nc; ++c) {
+      int q = 0;
+      for (int dz = -1; dz <= 1; ++dz)
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx)
+            around[27 * c + q++] = Find({cells[c].x + dx, cells[c].y + dy, cells[c].z + dz});
     }
   }
 };
@@ -114,8 +227,12 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
   for (Level& lv : levels) {
     lv.cell = 2.0 * lv.r_max + skin;
     lv.inv_cell = 1.0 / lv.cell;
-    lv.Bin(x);
+    lv.Bin(x, r, clump);
   }
+  // Where each sphere sits in its level's member list.
+  std::vector<int> member_pos(n);
+  for (const Level& lv : levels)
+    for (size_t k = 0; k < lv.members.size(); ++k) member_pos[lv.members[k]] = static_cast<int>(k);
 
   // Each thread builds the rows of a contiguous range of owners; rows are then concatenated.
   std::vector<std::vector<int>> part_other(threads);
@@ -127,35 +244,41 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
     const int i0 = static_cast<int>(static_cast<long>(n) * tid / nt);
     const int i1 = static_cast<int>(static_cast<long>(n) * (tid + 1) / nt);
     std::vector<int>& mine = part_other[tid];
-    std::vector<int> row;
+    std::vector<int> row(64);
     for (int i = i0; i < i1; ++i) {
-      row.clear();
+      int m_row = 0;
       const Vec3 xi = x[i];
+      const double ri = r[i];
+      const int ci = clump[i];
       const int li = level_of[i];
-      for (int m = 0; m <= li; ++m) {
+      // Candidates of items [p0, p1) of level lv, those with an index above `above`:
+      // branch-free, the row grown beforehand to hold them all.
+      auto scan = [&](const Level& lv, int above) {
+        return [&, above](int p0, int p1) {
+          if (static_cast<int>(row.size()) < m_row + p1 - p0) row.resize(2 * (m_row + p1 - p0));
+          int* out_row = row.data();
+          for (int p = p0; p < p1; ++p) {
+            const double dx = xi.x - lv.ix[p], dy = xi.y - lv.iy[p], dz = xi.z - lv.iz[p];
+            const double cut = ri + lv.ir[p] + skin;
+            const int j = lv.item[p];
+            const bool same_clump = ci >= 0 && lv.iclump[p] == ci;
+            out_row[m_row] = j;
+            m_row += (dx * dx + dy * dy + dz * dz < cut * cut) & (j > above) & !same_clump;
+          }
+        };
+      };
+      // Its own level (partners of higher index; the level's cells are wide enough that the
+      // 27 around its cell hold them all), then every smaller level.
+      levels[li].ForAround(member_pos[i], scan(levels[li], i));
+      for (int m = 0; m < li; ++m) {
         const Level& lv = levels[m];
-        const double reach = r[i] + lv.r_max + skin;
-        const Cell lo = lv.CellOf({xi.x - reach, xi.y - reach, xi.z - reach});
-        const Cell hi = lv.CellOf({xi.x + reach, xi.y + reach, xi.z + reach});
-        for (int cz = lo.z; cz <= hi.z; ++cz)
-          for (int cy = lo.y; cy <= hi.y; ++cy)
-            for (int cx = lo.x; cx <= hi.x; ++cx) {
-              const uint32_t b = HashCell(cx, cy, cz, lv.mask);
-              const Cell want{cx, cy, cz};
-              for (int p = lv.bucket_start[b]; p < lv.bucket_start[b + 1]; ++p) {
-                const int j = lv.items[p];
-                if (m == li && j <= i) continue;
-                if (!(lv.item_cell[p] == want)) continue;
-                if (clump[i] >= 0 && clump[i] == clump[j]) continue;
-                const Vec3 d = xi - x[j];
-                const double cut = r[i] + r[j] + skin;
-                if (Norm2(d) < cut * cut) row.push_back(j);
-              }
-            }
+        const double reach = ri + lv.r_max + skin;
+        lv.ForCells(lv.CellOf({xi.x - reach, xi.y - reach, xi.z - reach}),
+                    lv.CellOf({xi.x + reach, xi.y + reach, xi.z + reach}), scan(lv, -1));
       }
-      std::sort(row.begin(), row.end());
-      counts[i] = static_cast<int>(row.size());
-      mine.insert(mine.end(), row.begin(), row.end());
+      std::sort(row.begin(), row.begin() + m_row);
+      counts[i] = m_row;
+      mine.insert(mine.end(), row.begin(), row.begin() + m_row);
     }
   }
   AssembleList(part_other, counts, with_rolling, old, out);

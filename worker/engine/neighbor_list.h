@@ -1,4 +1,4 @@
-// Verlet neighbour lists built on hashed cell grids, with contact history carried over
+// Verlet neighbour lists built on cell grids (dense or hashed), with contact history carried over
 // rebuilds.
 //
 // Spheres are split into size levels (radii within a factor 2 share a level); each level has
