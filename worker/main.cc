@@ -4,6 +4,7 @@
 // Exit codes: 0 success, 1 runtime failure, 2 bad input (usage, scene file, options).
 #include <algorithm>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -14,6 +15,7 @@
 #include "worker/scenario/case_runner.h"
 #include "worker/scenario/case_spec.h"
 #include "worker/scenario/flume.h"
+#include "worker/scenario/result_files.h"
 #include "worker/scenario/sweep_report.h"
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
@@ -34,7 +36,8 @@ struct Command {
 };
 
 constexpr char kRunUsage[] =
-    "usage: dem-worker run CASE.json|SCENE.json --out DIR [--threads N]\n"
+    "usage: dem-worker run CASE.json|SCENE.json --out DIR [--threads N] [--resume-every S]\n"
+    "                      [--fresh]\n"
     "\n"
     "A case file runs the paper's flume, e.g.\n"
     "  {\"slope_deg\": 45, \"stone_pct\": 30, \"preset\": \"tiny\", \"replicate\": 0}\n"
@@ -50,9 +53,15 @@ constexpr char kRunUsage[] =
     "  --threads N    OpenMP threads, N >= 0 (0 = automatic: one per 4000 spheres, at\n"
     "                 most the OpenMP default); overrides\n"
     "                 simulation.threads in the scene\n"
+    "  --resume-every S  make a resume point every S seconds of wall time (default 600;\n"
+    "                 0 = never) and on Ctrl-C or SIGTERM: run the same command again and\n"
+    "                 it carries on from there, giving the same results as an unbroken run\n"
+    "  --fresh        start from the beginning even if DIR holds a resume point (it is\n"
+    "                 discarded)\n"
     "  -h, --help     show this help\n"
     "\n"
-    "exit status: 0 done, 1 runtime failure, 2 bad input (usage or scene)\n";
+    "exit status: 0 done, 1 runtime failure or interrupted (resume point kept), 2 bad input\n"
+    "(usage or scene)\n";
 
 constexpr char kPresetsUsage[] =
     "usage: dem-worker presets [--slope DEG] [--stone PCT]\n"
@@ -79,23 +88,50 @@ int UsageError(const std::string& message, const char* usage) {
   return kExitBadInput;
 }
 
+// Set by SIGINT/SIGTERM: the run stops at its next check and keeps a resume point.
+volatile std::sig_atomic_t g_interrupted = 0;
+extern "C" void OnInterrupt(int) { g_interrupted = 1; }
+
+struct RunFlags {
+  std::string out_dir;
+  int threads = -1;
+  double resume_every = 600;  // s of wall time
+  bool fresh = false;
+};
+
+// After a run the user stopped: where its resume point is and how to carry on.
+int Interrupted(const RunFlags& f) {
+  if (f.resume_every > 0) {
+    std::fprintf(stderr,
+                 "dem-worker: interrupted; a resume point is in %s: run the same command again "
+                 "to carry on from it\n",
+                 f.out_dir.c_str());
+  } else {
+    std::fprintf(stderr, "dem-worker: interrupted (no resume point: --resume-every 0)\n");
+  }
+  return kExitFailure;
+}
+
 // A flume case: {"slope_deg": .., "stone_pct": .., "preset": .., "replicate": ..}.
-int RunCaseFile(const std::string& path, const std::string& text, const std::string& out_dir,
-                int threads) {
+int RunCaseFile(const std::string& path, const std::string& text, const RunFlags& f) {
   dem::Result<dem::scenario::CaseSpec> spec = dem::scenario::ParseCase(text, path);
   if (!spec.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", spec.status().message().c_str());
     return kExitBadInput;
   }
   dem::scenario::CaseRunOptions o;
-  o.out_dir = out_dir;
-  o.threads = std::max(0, threads);
+  o.out_dir = f.out_dir;
+  o.threads = std::max(0, f.threads);
+  o.cancelled = [] { return g_interrupted != 0; };
+  o.resume_interval_s = f.resume_every;
+  o.resume = !f.fresh;
   dem::Result<dem::scenario::CaseResult> r = dem::scenario::RunCase(*spec, o);
   if (!r.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", r.status().message().c_str());
     const auto code = r.status().code();
     return code == dem::Status::Code::kInvalidArgument ? kExitBadInput : kExitFailure;
   }
+  if (r->stop_reason == "cancelled") return Interrupted(f);
   std::printf("stop_reason: %s\n", r->stop_reason.c_str());
   for (const char* k : {"runout_m", "width_m", "max_thickness_m", "area_m2", "angle_pos_x_deg",
                         "angle_neg_x_deg", "critical_distance_m", "deposited_mass_kg",
@@ -107,13 +143,15 @@ int RunCaseFile(const std::string& path, const std::string& text, const std::str
       std::printf("%-22s -\n", k);
     }
   }
-  std::printf("results in %s/result.json\n", out_dir.c_str());
+  std::printf("results in %s/result.json\n", f.out_dir.c_str());
   return kExitOk;
 }
 
 int RunCommand(const std::vector<std::string>& args) {
-  std::string scene_path, out_dir;
-  int threads = -1;
+  std::string scene_path;
+  RunFlags f;
+  std::string& out_dir = f.out_dir;
+  int& threads = f.threads;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
     const bool has_value = i + 1 < args.size();
@@ -138,6 +176,21 @@ int RunCommand(const std::vector<std::string>& args) {
       if (v.empty() || *end != '\0' || n < 0 || n > 1024)
         return UsageError("--threads must be an integer in [0, 1024], got '" + v + "'", kRunUsage);
       threads = static_cast<int>(n);
+    } else if (a == "--resume-every" || a.rfind("--resume-every=", 0) == 0) {
+      std::string v;
+      if (a == "--resume-every") {
+        if (!has_value) return UsageError("--resume-every needs a number of seconds", kRunUsage);
+        v = args[++i];
+      } else {
+        v = a.substr(15);
+      }
+      char* end = nullptr;
+      const double s = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !(s >= 0) || !std::isfinite(s))
+        return UsageError("--resume-every must be seconds >= 0, got '" + v + "'", kRunUsage);
+      f.resume_every = s;
+    } else if (a == "--fresh") {
+      f.fresh = true;
     } else if (!a.empty() && a[0] == '-') {
       return UsageError("unknown option '" + a + "'", kRunUsage);
     } else if (scene_path.empty()) {
@@ -156,7 +209,9 @@ int RunCommand(const std::vector<std::string>& args) {
   }
   std::ostringstream text;
   text << in.rdbuf();
-  if (dem::scenario::LooksLikeCase(text.str())) return RunCaseFile(scene_path, text.str(), out_dir, threads);
+  std::signal(SIGINT, OnInterrupt);
+  std::signal(SIGTERM, OnInterrupt);
+  if (dem::scenario::LooksLikeCase(text.str())) return RunCaseFile(scene_path, text.str(), f);
 
   dem::Result<dem::scene::Scene> scene = dem::scene::LoadScene(scene_path);
   if (!scene.ok()) {
@@ -172,11 +227,17 @@ int RunCommand(const std::vector<std::string>& args) {
   dem::scene::RunnerOptions ro;
   ro.out_dir = out_dir;
   ro.progress = stderr;
+  ro.cancelled = [] { return g_interrupted != 0; };
+  ro.resume_interval_s = f.resume_every;
+  ro.resume = !f.fresh;
+  ro.resume_key = "scene " + std::to_string(std::hash<std::string>{}(text.str())) + " engine " +
+                  dem::scenario::EngineVersion();
   dem::Result<dem::scene::RunSummary> summary = dem::scene::RunScene(*scene, &*built, ro);
   if (!summary.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", summary.status().message().c_str());
     return kExitFailure;
   }
+  if (summary->stop_reason == "cancelled") return Interrupted(f);
   return kExitOk;
 }
 

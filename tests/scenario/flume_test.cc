@@ -201,5 +201,59 @@ TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
   EXPECT_LT(thickness[1], thickness[0]);
 }
 
+// A case stopped part way through its run stage (a worker stopping) and resumed gives the
+// same result as one never stopped: every file the case writes, byte for byte, apart from
+// the wall times. A short tiny case (0.4 s of run) keeps it cheap.
+TEST(FlumeCaseTest, StoppedAndResumedCaseGivesTheSameResult) {
+  const std::string root = testing::TempDir() + "/flume_resume_test";
+  std::filesystem::remove_all(root);
+  CaseSpec c;
+  c.slope_deg = 45;
+  c.stone_pct = 30;
+  c.preset = "tiny";
+  c.overrides = {{"min_run_time_s", 0.3}, {"max_run_time_s", 0.4}};
+  auto run = [&](const std::string& dir, int stop_at_run_poll) {
+    CaseRunOptions o;
+    o.out_dir = dir;
+    o.progress = nullptr;
+    o.threads = 1;
+    o.resume_interval_s = 1e9;  // a point on stopping only
+    o.resume = true;
+    bool running = false;
+    int polls = 0;
+    o.on_sample = [&](const analysis::CaseSample&) { running = true; };
+    o.cancelled = [&] { return running && ++polls == stop_at_run_poll; };
+    return RunCase(c, o);
+  };
+  Result<CaseResult> ref = Status::Internal("not run");
+  std::thread reference([&] { ref = run(root + "/ref", 0); });
+  Result<CaseResult> cut = run(root + "/cut", 120);  // 1200 steps into the run stage
+  if (!cut.ok()) reference.join();
+  ASSERT_TRUE(cut.ok()) << cut.status().message();
+  EXPECT_EQ(cut->stop_reason, "cancelled");
+  EXPECT_TRUE(std::filesystem::exists(root + "/cut/resume_state.bin"));
+  Result<CaseResult> resumed = run(root + "/cut", 0);
+  reference.join();
+  ASSERT_TRUE(ref.ok()) << ref.status().message();
+  ASSERT_TRUE(resumed.ok()) << resumed.status().message();
+  EXPECT_GT(resumed->resumed_at_step, 0);
+  EXPECT_EQ(resumed->stop_reason, ref->stop_reason);
+  EXPECT_EQ(resumed->series.size(), ref->series.size());
+  auto read = [](const std::string& path) {
+    std::ifstream in(path);
+    std::string out;
+    for (std::string line; std::getline(in, line);)
+      if (line.find("wall_time") == std::string::npos) out += line + "\n";
+    return out;
+  };
+  for (const char* f : {"result.json", "case_series.csv", "outline.geojson", "force_pdf.csv",
+                        "timeseries.csv", "summary.json"}) {
+    const std::string a = read(root + "/ref/" + f), b = read(root + "/cut/" + f);
+    EXPECT_FALSE(a.empty()) << f;
+    EXPECT_EQ(a, b) << f;
+  }
+  EXPECT_EQ(resumed->scalars.at("runout_m"), ref->scalars.at("runout_m"));
+}
+
 }  // namespace
 }  // namespace dem::scenario

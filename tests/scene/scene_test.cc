@@ -328,6 +328,141 @@ TEST(RunnerTest, SettleThenStopAtRest) {
   EXPECT_NEAR(b->sim->walls()[gate].motion.remove_at, r->settle_time + 0.2, 1e-12);
 }
 
+// A run stopped twice (while settling, then while running) and resumed each time writes the
+// same files as one never stopped: timeseries.csv and the snapshots byte for byte, the same
+// summary apart from the wall time; and the resume point is gone once it has finished.
+class ResumeTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    const std::string stages =
+        "{\"settle\": {\"kinetic_energy_per_body\": 1e-9, \"min_time\": 0.01, \"max_time\": 0.03}, "
+        "\"run\": {\"time\": 0.03}}";
+    // The gate becomes a shelf across the bin at z = 0.02 m that the fill falls onto while
+    // settling and that goes 0.01 s into the run (after the second stop): a resumed run must
+    // put the schedule on the engine's clock again.
+    std::string text = Patch(Patch(kBase, "{\"run\": {\"time\": 0.01}}", stages),
+                             "\"count\": 200", "\"count\": 60");
+    text = Patch(text, "\"center\": [0, 0, 0.05], \"half_u\": [0.01, 0, 0]",
+                 "\"center\": [0, 0, 0.02], \"half_u\": [0.05, 0, 0]");
+    text = Patch(text, "\"half_v\": [0, 0.01, 0]", "\"half_v\": [0, 0.05, 0]");
+    text = Patch(text, "\"remove_at\": 0.2", "\"remove_at\": 0.01");
+    text = Patch(text, "\"region\": {\"lo\": [-0.05, -0.05, 0]",
+                 "\"region\": {\"lo\": [-0.05, -0.05, 0.025]");
+    Result<Scene> s = Parse(text);
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    scene_ = *s;
+    scene_.outputs.csv = true;
+    scene_.outputs.vtp = false;
+  }
+
+  // Runs the scene into `dir`; `cancel_at_poll` > 0 stops it at that cancellation poll.
+  Result<RunSummary> Run(const std::string& dir, bool resume, int cancel_at_poll,
+                         const std::string& key = "k") {
+    Result<BuiltScene> b = BuildSimulation(scene_, {.threads = 2});
+    if (!b.ok()) return b.status();
+    RunnerOptions ro;
+    ro.out_dir = dir;
+    ro.progress = nullptr;
+    ro.resume_interval_s = 1e9;  // points on cancelling only
+    ro.resume = resume;
+    ro.resume_key = key;
+    int polls = 0;
+    ro.cancelled = [&] { return ++polls == cancel_at_poll; };
+    ro.save_state = [] { return std::string("caller state"); };
+    ro.load_state = [this](const std::string& s) {
+      loaded_ = s;
+      return Status::Ok();
+    };
+    return RunScene(scene_, &*b, ro);
+  }
+
+  static std::string WithoutWallTime(const std::string& summary) {
+    std::string out;
+    std::istringstream in(summary);
+    for (std::string line; std::getline(in, line);)
+      if (line.find("wall_time_s") == std::string::npos) out += line + "\n";
+    return out;
+  }
+
+  Scene scene_;
+  std::string loaded_;
+};
+
+TEST_F(ResumeTest, StoppedAndResumedRunWritesTheSameFiles) {
+  const std::string ref = ::testing::TempDir() + "/resume_ref";
+  const std::string dir = ::testing::TempDir() + "/resume_cut";
+  std::filesystem::remove_all(ref);
+  std::filesystem::remove_all(dir);
+  Result<RunSummary> a = Run(ref, false, 0);
+  ASSERT_TRUE(a.ok()) << a.status().message();
+  ASSERT_EQ(a->stop_reason, "end_time");
+  ASSERT_GT(a->settle_steps, 100);
+
+  // Stopped while settling (the 5th poll: step 50), then resumed and stopped again well into
+  // the run stage, then resumed to the end.
+  Result<RunSummary> b1 = Run(dir, true, 5);
+  ASSERT_TRUE(b1.ok()) << b1.status().message();
+  EXPECT_EQ(b1->stop_reason, "cancelled");
+  EXPECT_EQ(b1->resumed_at_step, -1);
+  EXPECT_TRUE(std::filesystem::exists(dir + "/resume_state.bin"));
+  Result<ResumePointInfo> info = ReadResumePoint(dir);
+  ASSERT_TRUE(info.ok()) << info.status().message();
+  EXPECT_TRUE(info->exists);
+  EXPECT_EQ(info->stage, "settle");
+  EXPECT_EQ(info->step, 50);
+
+  const int run_poll = static_cast<int>(a->settle_steps / 10) + 7;  // 70 steps (5 ms) into the run
+  Result<RunSummary> b2 = Run(dir, true, run_poll - 5);  // polls counted afresh from step 50
+  ASSERT_TRUE(b2.ok()) << b2.status().message();
+  EXPECT_EQ(b2->stop_reason, "cancelled");
+  EXPECT_EQ(b2->resumed_at_step, 50);
+  EXPECT_EQ(loaded_, "caller state");
+  info = ReadResumePoint(dir);
+  ASSERT_TRUE(info.ok()) << info.status().message();
+  EXPECT_EQ(info->stage, "run");
+  EXPECT_EQ(info->step, 10L * run_poll);
+
+  Result<RunSummary> b3 = Run(dir, true, 0);
+  ASSERT_TRUE(b3.ok()) << b3.status().message();
+  EXPECT_EQ(b3->stop_reason, "end_time");
+  EXPECT_EQ(b3->resumed_at_step, 10L * run_poll);
+  EXPECT_EQ(b3->steps, a->steps);
+  EXPECT_EQ(b3->settle_steps, a->settle_steps);
+  EXPECT_EQ(b3->snapshots, a->snapshots);
+  EXPECT_EQ(ReadAll(dir + "/timeseries.csv"), ReadAll(ref + "/timeseries.csv"));
+  for (int k = 0; k < a->snapshots; ++k) {
+    char name[32];
+    std::snprintf(name, sizeof name, "/snap_%06d.csv", k);
+    EXPECT_EQ(ReadAll(dir + name), ReadAll(ref + name)) << name;
+  }
+  EXPECT_EQ(WithoutWallTime(ReadAll(dir + "/summary.json")),
+            WithoutWallTime(ReadAll(ref + "/summary.json")));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/resume_state.bin"));
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    EXPECT_EQ(e.path().filename().string().rfind("resume_", 0), std::string::npos)
+        << e.path() << " left behind";
+}
+
+TEST_F(ResumeTest, APointOfAnotherRunIsRefusedOrIgnored) {
+  const std::string dir = ::testing::TempDir() + "/resume_other";
+  std::filesystem::remove_all(dir);
+  ASSERT_TRUE(Run(dir, true, 5, "case A").ok());
+  Result<RunSummary> b = Run(dir, true, 0, "case B");
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), Status::Code::kFailedPrecondition);
+  EXPECT_NE(b.status().message().find("resume point of another run (made for \"case A\", this "
+                                      "run is \"case B\")"),
+            std::string::npos)
+      << b.status().message();
+  // Not resuming (dem-worker run --fresh): starts afresh and discards the old point.
+  Result<RunSummary> c = Run(dir, false, 0, "case B");
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_EQ(c->resumed_at_step, -1);
+  EXPECT_EQ(c->stop_reason, "end_time");
+  EXPECT_FALSE(std::filesystem::exists(dir + "/resume_state.bin"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/resume_50.bin"));
+}
+
 TEST(ExampleScenesTest, LoadAndBuild) {
   for (const char* name : {"hopper_spheres.json", "clump_column.json"}) {
     const std::string path = std::string(DEMSVC_SOURCE_DIR) + "/examples/" + name;

@@ -168,6 +168,11 @@ class ShutdownTest(ServiceCase):
         c = self.case(s, cid)
         # The handed-back lease did not use up an attempt.
         self.assertEqual((c["state"], c["attempts"]), ("JOB_STATE_SUCCEEDED", 1))
+        # The local worker (same work folder) carried on from the resume point it made when
+        # it was stopped, rather than from the start.
+        log = s.log("demd-2")
+        self.assertIn("holds a resume point at step", log)
+        self.assertIn("carried on from the resume point at step", log)
 
     def test_a_local_worker_that_dies_is_restarted(self):
         s = self.make("restart", demd_args=["--local-workers", "1"])

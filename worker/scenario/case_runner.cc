@@ -1,7 +1,9 @@
 #include "worker/scenario/case_runner.h"
 
 #include <cmath>
+#include <cstring>
 #include <filesystem>
+#include <type_traits>
 
 #include "worker/analysis/force_pdf.h"
 #include "worker/scenario/flume.h"
@@ -26,6 +28,47 @@ analysis::DepositOptions FlumeDepositOptions(const FlumeParams& p) {
   o.coarse_group = kCoarseGroup;
   return o;
 }
+
+std::string CaseResumeKey(const CaseSpec& spec) {
+  char buf[160];
+  std::snprintf(buf, sizeof buf, "slope %.17g stone %.17g replicate %d preset %s seed %llu",
+                spec.slope_deg, spec.stone_pct, spec.replicate, spec.preset.c_str(),
+                static_cast<unsigned long long>(spec.PackingSeed()));
+  std::string key = buf;
+  for (const auto& [name, value] : spec.overrides) {
+    std::snprintf(buf, sizeof buf, " %s=%.17g", name.c_str(), value);
+    key += buf;
+  }
+  return key + " engine " + EngineVersion();
+}
+
+namespace {
+
+// The time series so far, as bytes (a resume point keeps it): CaseSample is plain data.
+static_assert(std::is_trivially_copyable_v<analysis::CaseSample>);
+std::string EncodeSeries(const std::vector<analysis::CaseSample>& series) {
+  const uint64_t n = series.size(), size = sizeof(analysis::CaseSample);
+  std::string out(reinterpret_cast<const char*>(&n), sizeof n);
+  out.append(reinterpret_cast<const char*>(&size), sizeof size);
+  out.append(reinterpret_cast<const char*>(series.data()), n * size);
+  return out;
+}
+
+Status DecodeSeries(const std::string& bytes, std::vector<analysis::CaseSample>* series) {
+  uint64_t n = 0, size = 0;
+  if (bytes.size() >= 2 * sizeof n) {
+    std::memcpy(&n, bytes.data(), sizeof n);
+    std::memcpy(&size, bytes.data() + sizeof n, sizeof size);
+  }
+  if (bytes.size() < 2 * sizeof n || size != sizeof(analysis::CaseSample) ||
+      (bytes.size() - 2 * sizeof n) != n * size)
+    return Status::InvalidArgument("resume point: the case's time series is corrupt");
+  series->resize(n);
+  std::memcpy(series->data(), bytes.data() + 2 * sizeof n, n * size);
+  return Status::Ok();
+}
+
+}  // namespace
 
 Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) {
   Result<FlumeParams> params = spec.Params();
@@ -64,6 +107,12 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   ro.progress = options.progress;
   ro.cancelled = options.cancelled;
   ro.on_progress = options.on_progress;
+  ro.resume_interval_s = options.resume_interval_s;
+  ro.resume = options.resume;
+  ro.resume_key_must_match = options.resume_key_must_match;
+  ro.resume_key = CaseResumeKey(spec);
+  ro.save_state = [&] { return EncodeSeries(result.series); };
+  ro.load_state = [&](const std::string& bytes) { return DecodeSeries(bytes, &result.series); };
   ro.on_row = [&](double t, const Simulation& sim, const StepStats& st) -> Status {
     Snapshot snap = sim.TakeSnapshot();
     analysis::Arrival a =
@@ -78,6 +127,10 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   Result<scene::RunSummary> summary = scene::RunScene(fs->scene, &*built, ro);
   if (!summary.ok()) return summary.status();
   result.stop_reason = summary->stop_reason;
+  result.resumed_at_step = summary->resumed_at_step;
+  // Stopped part way: no analysis and no result files (result.json means a finished case);
+  // the runner's resume point carries it on.
+  if (result.stop_reason == "cancelled") return result;
   result.settle_reason = summary->settle_reason;
 
   Simulation& sim = *built->sim;

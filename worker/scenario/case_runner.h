@@ -36,10 +36,21 @@ struct CaseRunOptions {
   // About once a second of wall time, settling and run alike.
   std::function<void(const scene::RunProgress&)> on_progress;
   std::function<bool()> cancelled;  // polled; true stops the run ("cancelled")
+  // Resume points (scene::RunnerOptions): every resume_interval_s of wall time (0: never) and
+  // on cancelling; with `resume`, carry on from the one in out_dir if it is this case's under
+  // this engine build (another case's is an error if resume_key_must_match, else ignored).
+  double resume_interval_s = 0;
+  bool resume = false;
+  bool resume_key_must_match = true;
 };
 
+// The fingerprint of a case's resume points: the case and the engine build.
+std::string CaseResumeKey(const CaseSpec& spec);
+
 struct CaseResult {
-  std::string stop_reason;    // "at_rest", "max_time" or "cancelled"
+  std::string stop_reason;    // "at_rest", "max_time" or "cancelled" (then nothing else is set
+                              // and no result files are written)
+  long resumed_at_step = -1;  // the engine step the run carried on from, or -1
   std::string settle_reason;  // "settled" or "max_time"
   analysis::DepositResult deposit;
   double divergence_time = 0;  // s, NaN if never

@@ -40,12 +40,30 @@ RunOutput::~RunOutput() {
 }
 
 Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double plane_half_size,
-                                                   const std::string& dir) {
+                                                   const std::string& dir,
+                                                   const Position* resume) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return Status::IoError(dir + ": cannot create the output directory: " + ec.message());
   std::unique_ptr<RunOutput> out(new RunOutput(scene, plane_half_size, dir));
   const std::string path = out->Path("timeseries.csv");
+  if (resume != nullptr) {
+    const auto size = std::filesystem::file_size(path, ec);
+    if (ec || size < static_cast<std::uintmax_t>(resume->timeseries_bytes))
+      return Status::FailedPrecondition(
+          path + ": shorter than at the resume point (" + std::to_string(resume->timeseries_bytes) +
+          " bytes) or missing; start the run afresh");
+    std::filesystem::resize_file(path, resume->timeseries_bytes, ec);
+    if (ec) return Status::IoError(path + ": cannot cut back to the resume point: " + ec.message());
+    out->timeseries_ = std::fopen(path.c_str(), "a");
+    if (out->timeseries_ == nullptr)
+      return Status::IoError(path + ": cannot open for appending: " + std::strerror(errno));
+    std::fseek(out->timeseries_, 0, SEEK_END);
+    out->snapshots_ = resume->snapshots;
+    out->last_snapshot_time_ = resume->last_snapshot_time;
+    out->pvd_ = resume->pvd;
+    return out;
+  }
   out->timeseries_ = std::fopen(path.c_str(), "w");
   if (out->timeseries_ == nullptr)
     return Status::IoError(path + ": cannot open for writing: " + std::strerror(errno));
@@ -68,6 +86,16 @@ Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double pl
   if (std::fputs(header.c_str(), out->timeseries_) < 0)
     return Status::IoError(path + ": write failed: " + std::strerror(errno));
   return out;
+}
+
+RunOutput::Position RunOutput::position() const {
+  Position p;
+  std::fflush(timeseries_);
+  p.timeseries_bytes = std::ftell(timeseries_);
+  p.snapshots = snapshots_;
+  p.last_snapshot_time = last_snapshot_time_;
+  p.pvd = pvd_;
+  return p;
 }
 
 Status RunOutput::WriteTimeseriesRow(double run_time, const StepStats& st) {

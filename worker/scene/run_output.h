@@ -20,9 +20,20 @@ struct RunSummary;
 
 class RunOutput {
  public:
-  // Creates `dir` if needed and opens timeseries.csv with its header.
+  // Where the files stood at some moment: enough to carry on writing them from there.
+  struct Position {
+    long timeseries_bytes = 0;
+    int snapshots = 0;
+    double last_snapshot_time = -1;
+    std::vector<PvdEntry> pvd;
+  };
+
+  // Creates `dir` if needed and opens timeseries.csv with its header; or, given `resume`,
+  // cuts timeseries.csv back to the position's length and appends to it (the snapshots after
+  // the position are overwritten as the run reaches them again).
   static Result<std::unique_ptr<RunOutput>> Open(const Scene& scene, double plane_half_size,
-                                                 const std::string& dir);
+                                                 const std::string& dir,
+                                                 const Position* resume = nullptr);
   ~RunOutput();
   RunOutput(const RunOutput&) = delete;
   RunOutput& operator=(const RunOutput&) = delete;
@@ -33,6 +44,8 @@ class RunOutput {
   // checkpoint.bin, replaced atomically.
   Status SaveCheckpoint(const Simulation& sim);
   Status WriteSummary(const Scene& scene, const RunSummary& summary);
+
+  Position position() const;
 
   int snapshots() const { return snapshots_; }
   double last_snapshot_time() const { return last_snapshot_time_; }

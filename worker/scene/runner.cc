@@ -3,8 +3,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
 #include <memory>
+#include <optional>
+#include <string_view>
+#include <type_traits>
 
+#include "worker/scene/json_reader.h"
+#include "worker/scene/json_writer.h"
 #include "worker/scene/run_output.h"
 
 namespace dem::scene {
@@ -91,6 +98,10 @@ class RestDetector {
     return t - since_ >= sustain_;
   }
 
+  // When the energy went (and stayed) below the threshold, or -1: a resume point keeps it.
+  double since() const { return since_; }
+  void set_since(double t) { since_ = t; }
+
  private:
   double threshold_, sustain_;
   double since_ = -1;
@@ -102,16 +113,218 @@ Status Unstable(double t) {
       " s); lower simulation.time_step or simulation.rayleigh_fraction");
 }
 
-// Runs the settle stage; returns "settled" or "max_time".
+// Everything the runner needs, beside the engine's checkpoint, to carry on from a step.
+struct ResumeState {
+  std::string key;
+  int64_t step = 0;
+  int32_t stage = 0;  // 0: settling, 1: running
+  double settle_rest_since = -1;
+  std::string settle_reason;
+  int64_t settle_steps = 0;
+  double settle_time = 0;
+  double t0 = 0, next_row = 0, next_snapshot = 0, next_checkpoint = 0, run_rest_since = -1;
+  double wall_time = 0;  // s, both stages, up to the point
+  RunOutput::Position out;
+  std::string caller;      // RunnerOptions::save_state's
+  std::string checkpoint;  // the engine checkpoint's file name, beside the state
+};
+
+constexpr char kResumeMagic[] = "demsvc-resume-1\n";
+constexpr const char* kResumeStateFile = "resume_state.bin";
+
+class Bytes {
+ public:
+  template <class T>
+  void Put(const T& v) {
+    static_assert(std::is_arithmetic_v<T>);
+    s_.append(reinterpret_cast<const char*>(&v), sizeof v);
+  }
+  void Put(const std::string& v) {
+    Put(static_cast<uint64_t>(v.size()));
+    s_ += v;
+  }
+  const std::string& str() const { return s_; }
+
+ private:
+  std::string s_;
+};
+
+class BytesReader {
+ public:
+  explicit BytesReader(std::string_view s) : s_(s) {}
+  template <class T>
+  void Get(T& v) {
+    static_assert(std::is_arithmetic_v<T>);
+    if (!Take(sizeof v)) return;
+    std::memcpy(&v, s_.data() + at_ - sizeof v, sizeof v);
+  }
+  void Get(std::string& v) {
+    uint64_t n = 0;
+    Get(n);
+    if (n > s_.size() || !Take(n)) return;
+    v.assign(s_.data() + at_ - n, n);
+  }
+  bool ok() const { return ok_; }
+  bool at_end() const { return at_ == s_.size(); }
+
+ private:
+  bool Take(size_t n) {
+    if (!ok_ || s_.size() - at_ < n) return ok_ = false;
+    at_ += n;
+    return true;
+  }
+  std::string_view s_;
+  size_t at_ = 0;
+  bool ok_ = true;
+};
+
+std::string Encode(const ResumeState& st) {
+  Bytes b;
+  b.Put(std::string(kResumeMagic));
+  b.Put(st.key);
+  b.Put(st.step);
+  b.Put(st.stage);
+  b.Put(st.settle_rest_since);
+  b.Put(st.settle_reason);
+  b.Put(st.settle_steps);
+  b.Put(st.settle_time);
+  for (double v : {st.t0, st.next_row, st.next_snapshot, st.next_checkpoint, st.run_rest_since,
+                   st.wall_time})
+    b.Put(v);
+  b.Put(static_cast<int64_t>(st.out.timeseries_bytes));
+  b.Put(static_cast<int32_t>(st.out.snapshots));
+  b.Put(st.out.last_snapshot_time);
+  b.Put(static_cast<uint64_t>(st.out.pvd.size()));
+  for (const PvdEntry& e : st.out.pvd) {
+    b.Put(e.time);
+    b.Put(e.file);
+    b.Put(static_cast<int32_t>(e.part));
+  }
+  b.Put(st.caller);
+  b.Put(st.checkpoint);
+  return b.str();
+}
+
+Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
+  BytesReader r(bytes);
+  ResumeState st;
+  std::string magic;
+  r.Get(magic);
+  if (magic != kResumeMagic)
+    return Status::InvalidArgument(path + ": not a resume point of this runner version");
+  r.Get(st.key);
+  r.Get(st.step);
+  r.Get(st.stage);
+  r.Get(st.settle_rest_since);
+  r.Get(st.settle_reason);
+  r.Get(st.settle_steps);
+  r.Get(st.settle_time);
+  for (double* v : {&st.t0, &st.next_row, &st.next_snapshot, &st.next_checkpoint,
+                    &st.run_rest_since, &st.wall_time})
+    r.Get(*v);
+  int64_t ts = 0;
+  int32_t snaps = 0;
+  uint64_t np = 0;
+  r.Get(ts);
+  r.Get(snaps);
+  r.Get(st.out.last_snapshot_time);
+  r.Get(np);
+  st.out.timeseries_bytes = static_cast<long>(ts);
+  st.out.snapshots = snaps;
+  for (uint64_t k = 0; r.ok() && k < np; ++k) {
+    PvdEntry e;
+    int32_t part = 0;
+    r.Get(e.time);
+    r.Get(e.file);
+    r.Get(part);
+    e.part = part;
+    st.out.pvd.push_back(e);
+  }
+  r.Get(st.caller);
+  r.Get(st.checkpoint);
+  if (!r.ok() || !r.at_end() || (st.stage != 0 && st.stage != 1) ||
+      st.checkpoint.find('/') != std::string::npos)
+    return Status::InvalidArgument(path + ": resume point is truncated or corrupt");
+  return st;
+}
+
+// Makes resume points (see RunnerOptions::resume_interval_s) and removes them at the end.
+class ResumePoints {
+ public:
+  ResumePoints(const RunnerOptions& o, const Simulation& sim, double wall_before)
+      : o_(o), sim_(sim), start_(Clock::now()), last_(start_), wall_before_(wall_before) {}
+
+  bool enabled() const { return o_.resume_interval_s > 0; }
+  bool Due() const { return enabled() && Seconds(Clock::now() - last_) >= o_.resume_interval_s; }
+  double wall_time() const { return wall_before_ + Seconds(Clock::now() - start_); }
+  void set_current(std::string checkpoint) { current_ = std::move(checkpoint); }
+
+  // Saves a point from `st` (the runner's position; step, key, caller state and checkpoint
+  // are filled in here): the engine checkpoint under a name of its own, then the state file
+  // that names it, each through a rename; then the previous checkpoint goes.
+  Status Save(ResumeState st) {
+    st.key = o_.resume_key;
+    st.step = sim_.step();
+    st.wall_time = wall_time();
+    if (o_.save_state) st.caller = o_.save_state();
+    st.checkpoint = "resume_" + std::to_string(st.step) + ".bin";
+    const std::string ckpt = Path(st.checkpoint);
+    DEM_RETURN_IF_ERROR(sim_.SaveCheckpoint(ckpt + ".partial"));
+    DEM_RETURN_IF_ERROR(Rename(ckpt + ".partial", ckpt));
+    DEM_RETURN_IF_ERROR(WriteFileAtomically(Path(kResumeStateFile), Encode(st)));
+    if (!current_.empty() && current_ != st.checkpoint) Remove(Path(current_));
+    current_ = st.checkpoint;
+    last_ = Clock::now();
+    return Status::Ok();
+  }
+
+  // The run is over: its resume point is of no more use.
+  void RemoveAll() {
+    Remove(Path(kResumeStateFile));
+    if (!current_.empty()) Remove(Path(current_));
+    current_.clear();
+  }
+
+ private:
+  std::string Path(const std::string& name) const { return o_.out_dir + "/" + name; }
+  static Status Rename(const std::string& from, const std::string& to) {
+    std::error_code ec;
+    std::filesystem::rename(from, to, ec);
+    if (ec) return Status::IoError(to + ": cannot rename into place: " + ec.message());
+    return Status::Ok();
+  }
+  static void Remove(const std::string& path) {
+    std::error_code ec;
+    std::filesystem::remove(path, ec);
+  }
+  const RunnerOptions& o_;
+  const Simulation& sim_;
+  Clock::time_point start_, last_;
+  double wall_before_;
+  std::string current_;
+};
+
+Result<std::optional<ResumeState>> LoadResumeState(const std::string& dir) {
+  const std::string path = dir + "/" + kResumeStateFile;
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return std::optional<ResumeState>();
+  Result<std::string> text = ReadTextFile(path, "resume point");
+  if (!text.ok()) return text.status();
+  Result<ResumeState> st = Decode(*text, path);
+  if (!st.ok()) return st.status();
+  return std::optional<ResumeState>(std::move(*st));
+}
+
+// Runs the settle stage; returns "settled", "max_time" or "cancelled". `point(rest)` is called
+// after every step (it makes a resume point when one is due).
 Result<std::string> Settle(const Scene& scene, Simulation& sim, ProgressMeter& meter,
-                           const RunnerOptions& options) {
+                           const RunnerOptions& options, RestDetector& rest,
+                           const std::function<Status(const RestDetector&)>& point) {
   const SettleStage& s = scene.settle;
-  RestDetector rest(s.kinetic_energy_per_body, s.sustain);
   const double dt = sim.time_step();
   while (sim.time() < s.max_time - 0.5 * dt) {
     sim.Step();
     if (sim.step() % kEnergyCheckEvery == 0) {
-      if (options.cancelled && options.cancelled()) return std::string("cancelled");
       bool bad = false;
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
       const bool at_rest = rest.Update(sim.time(), ke, &bad);
@@ -119,6 +332,11 @@ Result<std::string> Settle(const Scene& scene, Simulation& sim, ProgressMeter& m
       if (at_rest && sim.time() >= s.min_time) return std::string("settled");
     }
     meter.Maybe("settle", sim.time(), s.max_time, true, sim);
+    DEM_RETURN_IF_ERROR(point(rest));
+    // Last in the step, so that a resume point made on cancelling is one the loop can carry
+    // on from exactly.
+    if (sim.step() % kEnergyCheckEvery == 0 && options.cancelled && options.cancelled())
+      return std::string("cancelled");
   }
   return std::string("max_time");
 }
@@ -141,16 +359,68 @@ double NextMultiple(double t, double interval) {
 
 }  // namespace
 
+Result<ResumePointInfo> ReadResumePoint(const std::string& dir) {
+  Result<std::optional<ResumeState>> st = LoadResumeState(dir);
+  if (!st.ok()) return st.status();
+  ResumePointInfo info;
+  if (!st->has_value()) return info;
+  const ResumeState& s = **st;
+  info.exists = true;
+  info.key = s.key;
+  info.step = s.step;
+  info.stage = s.stage == 0 ? "settle" : "run";
+  return info;
+}
+
 Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerOptions& options) {
   Simulation& sim = *built->sim;
-  const Clock::time_point start = Clock::now();
-  Result<std::unique_ptr<RunOutput>> opened =
-      RunOutput::Open(scene, built->plane_half_size, options.out_dir);
-  if (!opened.ok()) return opened.status();
-  RunOutput& out = **opened;
   const OutputOptions& o = scene.outputs;
 
+  // A resume point to carry on from?
+  std::optional<ResumeState> resumed;
+  if (options.resume) {
+    Result<std::optional<ResumeState>> st = LoadResumeState(options.out_dir);
+    if (!st.ok()) return st.status();
+    if (st->has_value() && (*st)->key != options.resume_key) {
+      if (options.resume_key_must_match) {
+        return Status::FailedPrecondition(
+            options.out_dir + " holds a resume point of another run (made for \"" + (*st)->key +
+            "\", this run is \"" + options.resume_key +
+            "\"); start afresh (dem-worker run --fresh) or use another output directory");
+      }
+      st->reset();
+    }
+    resumed = std::move(*st);
+  }
   RunSummary summary;
+  ResumeState rs;  // where the run stands, for resume points
+  if (resumed) {
+    rs = *resumed;
+    if (rs.stage == 1) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, rs.t0));
+    DEM_RETURN_IF_ERROR(sim.LoadCheckpoint(options.out_dir + "/" + rs.checkpoint));
+    if (sim.step() != rs.step)
+      return Status::FailedPrecondition(options.out_dir + "/" + rs.checkpoint + " is at step " +
+                                        std::to_string(sim.step()) + ", its resume point at " +
+                                        std::to_string(rs.step) +
+                                        "; start afresh (dem-worker run --fresh)");
+    if (options.load_state) DEM_RETURN_IF_ERROR(options.load_state(rs.caller));
+    summary.resumed_at_step = rs.step;
+  }
+  ResumePoints points(options, sim, resumed ? rs.wall_time : 0.0);
+  if (resumed) {
+    points.set_current(rs.checkpoint);
+  } else if (Result<std::optional<ResumeState>> old = LoadResumeState(options.out_dir);
+             old.ok() && old->has_value()) {
+    // Starting afresh over an old point: it would no longer match the files.
+    points.set_current((*old)->checkpoint);
+    points.RemoveAll();
+  }
+
+  Result<std::unique_ptr<RunOutput>> opened = RunOutput::Open(
+      scene, built->plane_half_size, options.out_dir, resumed && rs.stage == 1 ? &rs.out : nullptr);
+  if (!opened.ok()) return opened.status();
+  RunOutput& out = **opened;
+
   summary.time_step = sim.time_step();
   summary.rayleigh_time = sim.rayleigh_time();
   summary.bodies = sim.num_bodies();
@@ -164,11 +434,44 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
                  scene.source.c_str(), summary.bodies, summary.spheres, dt,
                  dt / summary.rayleigh_time, summary.rayleigh_time, SimdName(sim.simd_level()),
                  SimdLanes(sim.simd_level()));
+    if (resumed) {
+      std::fprintf(options.progress, "resumed from the point at step %ld (%s, t=%.4f s)\n",
+                   static_cast<long>(rs.step), rs.stage == 0 ? "settling" : "running",
+                   rs.stage == 0 ? sim.time() : sim.time() - rs.t0);
+    }
   }
+  // Makes a resume point of the current position. Before the run stage starts, `out` holds
+  // nothing that a resumed settle would keep (the run stage opens it afresh then).
+  auto save_point = [&]() -> Status {
+    if (rs.stage == 1) rs.out = out.position();
+    return points.Save(rs);
+  };
 
-  if (scene.settle.enabled) {
-    Result<std::string> reason = Settle(scene, sim, meter, options);
+  if (scene.settle.enabled && (!resumed || rs.stage == 0)) {
+    RestDetector rest(scene.settle.kinetic_energy_per_body, scene.settle.sustain);
+    if (resumed) rest.set_since(rs.settle_rest_since);
+    Result<std::string> reason =
+        Settle(scene, sim, meter, options, rest, [&](const RestDetector& r) -> Status {
+          if (!points.Due()) return Status::Ok();
+          rs.stage = 0;
+          rs.settle_rest_since = r.since();
+          return save_point();
+        });
     if (!reason.ok()) return reason.status();
+    if (*reason == "cancelled") {
+      if (points.enabled()) {
+        rs.stage = 0;
+        rs.settle_rest_since = rest.since();
+        DEM_RETURN_IF_ERROR(save_point());
+      }
+      summary.settle_reason = summary.stop_reason = "cancelled";
+      summary.steps = sim.step();
+      summary.neighbor_builds = sim.neighbor_builds();
+      summary.final_kinetic_energy = sim.Stats().kinetic_energy;
+      summary.wall_time = points.wall_time();
+      DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
+      return summary;
+    }
     summary.settle_reason = *reason;
     summary.settle_steps = sim.step();
     summary.settle_time = sim.time();
@@ -176,19 +479,44 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       std::fprintf(options.progress, "[settle] %s at t=%.4f s after %ld steps\n", reason->c_str(),
                    sim.time(), sim.step());
     }
+  } else if (resumed) {
+    summary.settle_reason = rs.settle_reason;
+    summary.settle_steps = rs.settle_steps;
+    summary.settle_time = rs.settle_time;
   }
-  const double t0 = sim.time();
-  if (scene.settle.enabled) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, t0));
 
   const RunStage& run = scene.run;
   const double cap = std::isfinite(run.time) ? run.time : run.max_time;
   const char* cap_reason = std::isfinite(run.time) ? "end_time" : "max_time";
   const double rest_after = run.min_time >= 0 ? run.min_time : scene.LastWallEvent();
   RestDetector rest(run.kinetic_energy_per_body, run.sustain);
-  double next_row = 0;
+  double t0 = 0, next_row = 0;
   double next_snapshot = o.snapshot_interval > 0 ? o.snapshot_interval : INFINITY;
   double next_checkpoint = o.checkpoint_interval > 0 ? o.checkpoint_interval : INFINITY;
-  DEM_RETURN_IF_ERROR(out.WriteSnapshot(0.0, sim));
+  if (resumed && rs.stage == 1) {
+    t0 = rs.t0;
+    next_row = rs.next_row;
+    next_snapshot = rs.next_snapshot;
+    next_checkpoint = rs.next_checkpoint;
+    rest.set_since(rs.run_rest_since);
+  } else {
+    t0 = sim.time();
+    if (scene.settle.enabled) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, t0));
+    DEM_RETURN_IF_ERROR(out.WriteSnapshot(0.0, sim));
+  }
+  rs.stage = 1;
+  rs.settle_reason = summary.settle_reason;
+  rs.settle_steps = summary.settle_steps;
+  rs.settle_time = summary.settle_time;
+  rs.t0 = t0;
+  auto run_point = [&]() -> Status {
+    rs.next_row = next_row;
+    rs.next_snapshot = next_snapshot;
+    rs.next_checkpoint = next_checkpoint;
+    rs.run_rest_since = rest.since();
+    return save_point();
+  };
+
   const double eps = 1e-9 * dt;
   std::string reason;
   while (reason.empty()) {
@@ -216,10 +544,6 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
       next_checkpoint = NextMultiple(t, o.checkpoint_interval);
     }
-    if (options.cancelled && sim.step() % kEnergyCheckEvery == 0 && options.cancelled()) {
-      reason = "cancelled";
-      break;
-    }
     if (run.at_rest && sim.step() % kEnergyCheckEvery == 0) {
       bool bad = false;
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
@@ -228,19 +552,28 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       if (at_rest && t >= rest_after) reason = "at_rest";
     }
     meter.Maybe("run", t, cap, run.at_rest, sim);
+    if (!reason.empty()) break;
+    if (points.Due()) DEM_RETURN_IF_ERROR(run_point());
+    // Last in the step (see Settle).
+    if (options.cancelled && sim.step() % kEnergyCheckEvery == 0 && options.cancelled()) {
+      reason = "cancelled";
+      if (points.enabled()) DEM_RETURN_IF_ERROR(run_point());
+    }
   }
 
+  // (Cancelled, the files are finished as they stand too: a resumed run overwrites them.)
   const double t_end = sim.time() - t0;
-  if (out.last_snapshot_time() < t_end) DEM_RETURN_IF_ERROR(out.WriteSnapshot(t_end, sim));
-  if (o.checkpoint_interval > 0) DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
   summary.stop_reason = reason;
   summary.steps = sim.step();
   summary.simulated_time = t_end;
+  if (out.last_snapshot_time() < t_end) DEM_RETURN_IF_ERROR(out.WriteSnapshot(t_end, sim));
+  if (o.checkpoint_interval > 0) DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
   summary.final_kinetic_energy = sim.Stats().kinetic_energy;
   summary.snapshots = out.snapshots();
   summary.neighbor_builds = sim.neighbor_builds();
-  summary.wall_time = Seconds(Clock::now() - start);
+  summary.wall_time = points.wall_time();
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
+  if (reason != "cancelled") points.RemoveAll();
   if (options.progress != nullptr) {
     std::fprintf(options.progress,
                  "[run] done: %s at t=%.4f s, %ld steps, %d snapshots, %.1f s wall time\n",

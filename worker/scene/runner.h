@@ -11,6 +11,8 @@
 //   snapshots.pvd     ParaView collection of the above (part 0 particles, part 1 walls)
 //   checkpoint.bin    Simulation::SaveCheckpoint every outputs.checkpoint_interval and at the end
 //   summary.json      steps, times, stop reason, dt, Rayleigh time, bodies, spheres
+//   resume_state.bin, resume_<step>.bin   the latest resume point (RunnerOptions::
+//                     resume_interval_s), while the run is unfinished; removed when it ends
 // Progress lines go to RunnerOptions::progress about every outputs.progress_interval seconds.
 #ifndef DEMSVC_WORKER_SCENE_RUNNER_H_
 #define DEMSVC_WORKER_SCENE_RUNNER_H_
@@ -45,6 +47,23 @@ struct RunnerOptions {
   std::function<void(const RunProgress&)> on_progress;
   // Polled every few steps of both stages; true ends the run with stop reason "cancelled".
   std::function<bool()> cancelled;
+
+  // Resume points, so that a long run stopped by a crash, a restart or a cancel loses at most
+  // resume_interval_s of work: every resume_interval_s seconds of wall time (0: never) and
+  // when cancelled, the runner saves into out_dir everything it needs to carry on (an engine
+  // checkpoint, its own position in both stages and in the output files, and the caller's
+  // state from save_state), the state file last, atomically, so a crash at any moment leaves
+  // the previous point or the new one. They are removed when the run ends other than
+  // cancelled. A resumed run writes the same files, bit for bit, as one never stopped.
+  double resume_interval_s = 0;
+  // Carry on from the resume point in out_dir, if there is one (else start afresh; RunSummary
+  // says which). A point made under another resume_key (the caller's fingerprint of the scene
+  // and of the engine build) is an error if resume_key_must_match, else ignored.
+  bool resume = false;
+  bool resume_key_must_match = true;
+  std::string resume_key;
+  std::function<std::string()> save_state;                // the caller's state at a point
+  std::function<Status(const std::string&)> load_state;  // ... given back on resuming
 };
 
 struct RunSummary {
@@ -62,11 +81,21 @@ struct RunSummary {
   int snapshots = 0;
   long neighbor_builds = 0;   // neighbour-list rebuilds, both stages
   double final_kinetic_energy = 0;  // J
+  long resumed_at_step = -1;  // the engine step this run carried on from, or -1
 };
 
 // Runs the stages of `scene` on built.sim (from BuildSimulation(scene)). Errors are I/O failures
 // (naming the file) or FailedPrecondition when the state stops being finite.
 Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerOptions& options);
+
+// What a resume point in `dir` says, for callers that want to tell the user before running.
+struct ResumePointInfo {
+  bool exists = false;
+  std::string key;
+  long step = 0;
+  std::string stage;   // "settle" or "run"
+};
+Result<ResumePointInfo> ReadResumePoint(const std::string& dir);
 
 }  // namespace dem::scene
 

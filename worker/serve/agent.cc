@@ -181,10 +181,17 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
                lease.case_id(), lease.attempt(), spec.slope_deg, spec.stone_pct, spec.replicate,
                spec.preset);
-  const fs::path dir =
-      fs::path(o_.work_dir) / (lease.case_id() + "-a" + std::to_string(lease.attempt()));
+  // One folder per case (not per attempt): a resume point left by an earlier attempt on this
+  // worker is carried on from; one of another case or engine build is ignored.
+  const fs::path dir = fs::path(o_.work_dir) / lease.case_id();
   std::error_code ec;
-  fs::remove_all(dir, ec);
+  if (Result<scene::ResumePointInfo> point = scene::ReadResumePoint(dir.string());
+      point.ok() && point->exists) {
+    spdlog::info("case {}: {} holds a resume point at step {} ({})", lease.case_id(),
+                 dir.string(), point->step, point->stage);
+  } else {
+    fs::remove_all(dir, ec);
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     progress_ = v1::Progress();
@@ -217,11 +224,17 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     progress_.set_percent(std::min(100.0, 100.0 * done / total_cap));
     progress_.set_eta_s(p.sim_per_wall > 0 ? (total_cap - done) / p.sim_per_wall : -1);
   };
+  ro.resume_interval_s = o_.resume_every_s;
+  ro.resume = true;
+  ro.resume_key_must_match = false;
   ro.on_sample = [&](const analysis::CaseSample& s) {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
   };
   Result<scenario::CaseResult> r = scenario::RunCase(spec, ro);
+  if (r.ok() && r->resumed_at_step >= 0)
+    spdlog::info("case {}: carried on from the resume point at step {}", lease.case_id(),
+                 r->resumed_at_step);
   {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_phase("uploading");
@@ -294,7 +307,9 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   }
   cv_.notify_all();
   heartbeat.join();
-  fs::remove_all(dir, ec);
+  // Handed back while stopping: keep the resume point for when this worker comes back.
+  const bool handed_back = r.ok() && r->stop_reason == "cancelled" && !cancel_ && !lost_;
+  if (!handed_back || o_.resume_every_s <= 0) fs::remove_all(dir, ec);
 }
 
 int Agent::Run() {

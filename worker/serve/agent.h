@@ -19,6 +19,10 @@ struct AgentOptions {
   std::string tls_ca;                      // PEM roots; "" = plaintext
   std::string worker_id;                   // "" = host:pid-XXXX (XXXX random)
   std::string work_dir = "dem-worker-work";  // per-case output folders (removed when done)
+  // A resume point every this many seconds of wall time and when stopped (0: never): a case
+  // handed back or cut off by a crash carries on from it when this worker (same work_dir)
+  // leases it again.
+  double resume_every_s = 600;
   int threads = 1;                         // OpenMP threads per case (0 = automatic)
   int max_cases = 0;                       // return after this many cases (0 = no limit)
   const std::atomic<bool>* stop = nullptr; // set asynchronously (a signal): wind down

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <atomic>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -33,6 +34,10 @@ const char kServeUsage[] =
     "                       XXXX random)\n"
     "  --work DIR           where cases run (default ./dem-worker-work; each case's folder\n"
     "                       is removed once demd has its files)\n"
+    "  --resume-every S     a resume point every S seconds of wall time and on stopping\n"
+    "                       (default 600; 0 = never): a case this worker handed back, or\n"
+    "                       was running when it crashed, carries on from there when it\n"
+    "                       leases that case again (same --work)\n"
     "  --tls-ca FILE        connect with TLS, trusting these PEM roots\n"
     "  --token-file FILE    read the worker token from FILE (first line; a \"worker:TOKEN\"\n"
     "                       line of demd's tokens file works too); or $DEM_WORKER_TOKEN_FILE\n"
@@ -78,6 +83,12 @@ int ServeCommand(const std::vector<std::string>& args) {
       o.worker_id = v;
     } else if (a == "--work") {
       o.work_dir = v;
+    } else if (a == "--resume-every") {
+      char* end = nullptr;
+      const double s = std::strtod(v.c_str(), &end);
+      if (v.empty() || *end != '\0' || !(s >= 0) || !std::isfinite(s))
+        return bad("--resume-every must be seconds >= 0, got '" + v + "'");
+      o.resume_every_s = s;
     } else if (a == "--tls-ca") {
       o.tls_ca = v;
     } else if (a == "--token-file") {
