@@ -20,8 +20,9 @@ namespace {
 // Touching list pairs gathered before they are computed: enough for the lanes to stay full,
 // few enough that the owners' data is still in L1 when pass 2 reads it.
 constexpr int kBlock = 64;
-// How many contacts ahead pass 2 prefetches.
+// How many contacts ahead pass 2 prefetches, and list pairs ahead pass 1 does.
 constexpr int kPrefetch = 4 * kLanes;
+constexpr int kPass1Ahead = 32;
 
 class PairLoop {
  public:
@@ -71,7 +72,9 @@ class PairLoop {
         for (int l = 0; l < kLanes; ++l) {
           const int b = other_[k[q + kPrefetch + l]];
           __builtin_prefetch(kin_ + b);
+          // A 48-byte SphereLoad may straddle two lines: ask for both.
           __builtin_prefetch(main_ + b, 1);
+          __builtin_prefetch(reinterpret_cast<const char*>(main_ + b + 1) - 1, 1);
         }
       }
       // Not value-initialised: every lane of every member is set below (zeroing it cost a
@@ -288,6 +291,7 @@ int ThreadPairForces(Engine& e, int tid) {
   std::vector<int> tk(2 * kBlock), ti(2 * kBlock);
   int m = 0;
   const int i0 = e.thread_begin[tid], i1 = e.thread_begin[tid + 1];
+  const int last_pair = std::max(0, static_cast<int>(e.pairs.other.size()) - 1);
   for (int i = i0; i < i1; ++i) {
     const int k0 = start[i], k1 = start[i + 1];
     if (k0 == k1) continue;
@@ -299,6 +303,9 @@ int ThreadPairForces(Engine& e, int tid) {
     // a flowing packing, so branching on it here would mispredict about half the time.
     const SpherePos pa = pos[i];
     for (int k = k0; k < k1; ++k) {
+      // The partner positions of rows a few owners on: in a system bigger than the cache they
+      // come from memory (100k spheres: this load was 15 % of the loop, unprefetched).
+      __builtin_prefetch(pos + other[std::min(k + kPass1Ahead, last_pair)]);
       const SpherePos& pb = pos[other[k]];
       const double rs = pa.r + pb.r;
       const int t = Norm2(pa.x - pb.x) < rs * rs;
