@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "worker/scenario/case_runner.h"
@@ -88,6 +89,23 @@ int UsageError(const std::string& message, const char* usage) {
   return kExitBadInput;
 }
 
+// A flag with a value, as `--name VALUE` (the next argument, consumed) or `--name=VALUE`.
+enum class Flag { kOther, kMissing, kValue };
+Flag FlagValue(const std::vector<std::string>& args, size_t* i, std::string_view name,
+               std::string* value) {
+  const std::string& a = args[*i];
+  if (a == name) {
+    if (*i + 1 >= args.size()) return Flag::kMissing;
+    *value = args[++*i];
+    return Flag::kValue;
+  }
+  if (a.size() > name.size() && a.compare(0, name.size(), name) == 0 && a[name.size()] == '=') {
+    *value = a.substr(name.size() + 1);
+    return Flag::kValue;
+  }
+  return Flag::kOther;
+}
+
 // Set by SIGINT/SIGTERM: the run stops at its next check and keeps a resume point.
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void OnInterrupt(int) { g_interrupted = 1; }
@@ -152,38 +170,25 @@ int RunCommand(const std::vector<std::string>& args) {
   RunFlags f;
   std::string& out_dir = f.out_dir;
   int& threads = f.threads;
+  std::string v;
   for (size_t i = 0; i < args.size(); ++i) {
     const std::string& a = args[i];
-    const bool has_value = i + 1 < args.size();
     if (a == "-h" || a == "--help") {
       std::fputs(kRunUsage, stdout);
       return kExitOk;
-    } else if (a == "--out") {
-      if (!has_value) return UsageError("--out needs a directory", kRunUsage);
-      out_dir = args[++i];
-    } else if (a.rfind("--out=", 0) == 0) {
-      out_dir = a.substr(6);
-    } else if (a == "--threads" || a.rfind("--threads=", 0) == 0) {
-      std::string v;
-      if (a == "--threads") {
-        if (!has_value) return UsageError("--threads needs a number", kRunUsage);
-        v = args[++i];
-      } else {
-        v = a.substr(10);
-      }
+    } else if (Flag fl = FlagValue(args, &i, "--out", &v); fl != Flag::kOther) {
+      if (fl == Flag::kMissing) return UsageError("--out needs a directory", kRunUsage);
+      out_dir = v;
+    } else if ((fl = FlagValue(args, &i, "--threads", &v)) != Flag::kOther) {
+      if (fl == Flag::kMissing) return UsageError("--threads needs a number", kRunUsage);
       char* end = nullptr;
       const long n = std::strtol(v.c_str(), &end, 10);
       if (v.empty() || *end != '\0' || n < 0 || n > 1024)
         return UsageError("--threads must be an integer in [0, 1024], got '" + v + "'", kRunUsage);
       threads = static_cast<int>(n);
-    } else if (a == "--resume-every" || a.rfind("--resume-every=", 0) == 0) {
-      std::string v;
-      if (a == "--resume-every") {
-        if (!has_value) return UsageError("--resume-every needs a number of seconds", kRunUsage);
-        v = args[++i];
-      } else {
-        v = a.substr(15);
-      }
+    } else if ((fl = FlagValue(args, &i, "--resume-every", &v)) != Flag::kOther) {
+      if (fl == Flag::kMissing)
+        return UsageError("--resume-every needs a number of seconds", kRunUsage);
       char* end = nullptr;
       const double s = std::strtod(v.c_str(), &end);
       if (v.empty() || *end != '\0' || !(s >= 0) || !std::isfinite(s))
