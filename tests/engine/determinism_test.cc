@@ -297,9 +297,8 @@ TEST(DeterminismTest, LoadCheckpointRejectsBadFiles) {
   std::remove(cut.c_str());
 }
 
-// Known engine bug (reported, not yet fixed): a LoadCheckpoint that fails on a truncated file
-// has already overwritten time, step and the sphere arrays, leaving a mix of the file's and
-// the simulation's own state. Enable once LoadCheckpoint reads into temporaries first.
+// A LoadCheckpoint that fails on a truncated file has read part of it over the live state; it
+// must put the simulation's own state back, not leave a mix of the two.
 TEST(DeterminismTest, FailedLoadLeavesStateUntouched) {
   const std::string good = ::testing::TempDir() + "/determinism_good2.bin",
                     cut = ::testing::TempDir() + "/determinism_cut2.bin";

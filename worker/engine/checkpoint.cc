@@ -14,7 +14,7 @@
 namespace dem {
 namespace {
 
-constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '3'};
+constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '4'};
 
 class Writer {
  public:
@@ -118,6 +118,10 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   w.PutVec(s.body_offset);
   w.PutVec(bodies);
   w.PutVec(c.first_sphere);
+  w.PutVec(c.num_spheres);  // clumps are sorted with their spheres
+  w.PutVec(c.body);
+  w.PutVec(c.mass);
+  w.PutVec(c.inertia);
   w.Put(last_sort_step);
   w.PutVec(c.x);
   w.PutVec(c.v);
@@ -195,6 +199,10 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   r.GetVec(s.body_offset, n);
   r.GetVec(bodies, num_bodies);
   r.GetVec(c.first_sphere, m);
+  r.GetVec(c.num_spheres, m);
+  r.GetVec(c.body, m);
+  r.GetVec(c.mass, m);
+  r.GetVec(c.inertia, m);
   r.Get(last_sort_step);
   r.GetVec(c.x, m);
   r.GetVec(c.v, m);

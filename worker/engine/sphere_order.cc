@@ -116,19 +116,24 @@ void Engine::SortSpheres() {
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
 
-  std::vector<int> old_of;  // new sphere index -> old
+  std::vector<int> old_of;        // new sphere index -> old
+  std::vector<int> clump_old_of;  // new clump index -> old
   old_of.reserve(n);
+  clump_old_of.reserve(c.size());
   for (int b : order) {
     const BodyRef& ref = bodies[b];
     if (!ref.clump) {
       old_of.push_back(ref.index);
     } else {
+      clump_old_of.push_back(ref.index);
       const int s0 = c.first_sphere[ref.index];
       for (int i = s0; i < s0 + c.num_spheres[ref.index]; ++i) old_of.push_back(i);
     }
   }
   std::vector<int> new_of(n);
   for (int i = 0; i < n; ++i) new_of[old_of[i]] = i;
+  std::vector<int> clump_new_of(c.size());
+  for (size_t k = 0; k < c.size(); ++k) clump_new_of[clump_old_of[k]] = static_cast<int>(k);
 
   pairs = RemapPairs(pairs, new_of);
   wall_pairs = RemapWallPairs(wall_pairs, old_of);
@@ -143,8 +148,25 @@ void Engine::SortSpheres() {
   Permute(s.offset, old_of);
   Permute(s.body_offset, old_of);
   Permute(x_at_build, old_of);
-  for (BodyRef& ref : bodies)
-    if (!ref.clump) ref.index = new_of[ref.index];
+  // Clumps follow their spheres, so that the clump loops (integration, placing members,
+  // collecting their loads) walk the sphere arrays in order: with clumps left in insertion
+  // order, a settled or flowing pile had each clump's members at a random place and those
+  // loops took 40 % of a flume step, nearly all of it cache misses.
+  Permute(c.x, clump_old_of);
+  Permute(c.v, clump_old_of);
+  Permute(c.w, clump_old_of);
+  Permute(c.ang_mom, clump_old_of);
+  Permute(c.f, clump_old_of);
+  Permute(c.t, clump_old_of);
+  Permute(c.q, clump_old_of);
+  Permute(c.inertia, clump_old_of);
+  Permute(c.mass, clump_old_of);
+  Permute(c.first_sphere, clump_old_of);
+  Permute(c.num_spheres, clump_old_of);
+  Permute(c.body, clump_old_of);
+  for (int& k : s.clump)
+    if (k >= 0) k = clump_new_of[k];
+  for (BodyRef& ref : bodies) ref.index = ref.clump ? clump_new_of[ref.index] : new_of[ref.index];
   for (size_t k = 0; k < c.size(); ++k) c.first_sphere[k] = new_of[c.first_sphere[k]];
   last_sort_step = step;
 }
