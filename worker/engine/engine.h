@@ -126,6 +126,10 @@ class Engine {
   // Neighbour lists and what they were built from.
   NeighborList pairs;       // sphere-sphere (half list)
   NeighborList wall_pairs;  // sphere-primitive
+  // The lists before the current ones: a build reads the histories from the current list and
+  // writes the new one over these, reusing their memory (allocating and zeroing fresh lists,
+  // page faults included, was 50 of the 225 ms of a 452k-sphere build).
+  NeighborList spare_pairs, spare_wall_pairs;
   std::vector<Vec3> x_at_build;
   std::vector<Vec3> wall_offset_at_build;
   long builds = 0;

@@ -99,19 +99,17 @@ bool Engine::NeedsRebuild() const {
 
 void Engine::Rebuild() {
   const int n = static_cast<int>(s.size());
-  NeighborList old;
-  std::swap(old, pairs);
   std::vector<Vec3> x(n);
   std::vector<double> r(n);
   for (int i = 0; i < n; ++i) {
     x[i] = s.p[i].x;
     r[i] = s.p[i].r;
   }
-  BuildSphereList(x, r, s.clump, skin, threads, with_rolling, old, &pairs);
-  NeighborList old_walls;
-  std::swap(old_walls, wall_pairs);
-  BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling, old_walls,
-                &wall_pairs);
+  std::swap(spare_pairs, pairs);
+  BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs);
+  std::swap(spare_wall_pairs, wall_pairs);
+  BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
+                spare_wall_pairs, &wall_pairs);
 
   x_at_build = std::move(x);
   wall_offset_at_build = wall_offset;
@@ -166,7 +164,9 @@ void Engine::ComputeForces() {
   stats_valid = want_stats;
   stats_requested = false;
   records_requested = false;
-  // Clumps collect the forces and torques of their spheres.
+  // Clumps collect the forces and torques of their spheres, and clear them for the next step
+  // while the lines are in cache (KickDrift clears only free spheres' loads: a separate pass
+  // clearing every load was 30 % of a 452k-sphere flume step, all of it memory traffic).
   const long nc = static_cast<long>(c.size());
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (long k = 0; k < nc; ++k) {
@@ -175,6 +175,7 @@ void Engine::ComputeForces() {
     for (int i = s0; i < s1; ++i) {
       f += s.load[i].f;
       t += s.load[i].t + Cross(s.offset[i], s.load[i].f);
+      s.load[i] = SphereLoad{};
     }
     c.f[k] = f;
     c.t[k] = t;
@@ -280,7 +281,8 @@ void Engine::WallForces() {
 
 void Engine::KickDrift() {
   // Kick by half a step after Initialize (velocities synchronous), else by a whole one (the
-  // previous step's closing half plus this one's opening half). Loads are cleared once used.
+  // previous step's closing half plus this one's opening half). Loads are cleared once used
+  // (clump members' already, by ComputeForces).
   const double h = half_kick_pending ? dt : 0.5 * dt;
   const Vec3 grav{opt.gravity.x(), opt.gravity.y(), opt.gravity.z()};
   const long n = static_cast<long>(s.size());
@@ -292,8 +294,8 @@ void Engine::KickDrift() {
       s.k[i].w += (h * s.inv_inertia[i]) * s.load[i].t;
       s.p[i].x += dt * s.k[i].v;
       max2 = std::max(max2, Norm2(s.p[i].x - x_at_build[i]));
+      s.load[i] = SphereLoad{};
     }
-    s.load[i] = SphereLoad{};
   }
   const double hd = 0.5 * dt;
   const long nc = static_cast<long>(c.size());

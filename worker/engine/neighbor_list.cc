@@ -176,25 +176,50 @@ struct Level {
 }  // namespace
 
 void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out) {
-  out->hist.assign(out->other.size(), ContactHistory{});
-  out->active.assign(out->other.size(), 0);
-  out->rolling.assign(with_rolling ? out->other.size() : 0, Vec3{});
+  // Sized without clearing (`out` may hold an earlier list's memory); each row is cleared by
+  // the thread that fills it.
+  out->hist.resize(out->other.size());
+  out->active.resize(out->other.size());
+  out->rolling.resize(with_rolling ? out->other.size() : 0);
   const bool copy_rolling = with_rolling && old.rolling.size() == old.size();
   const size_t owners = out->start.size() - 1;
-  if (old.start.size() != owners + 1 || old.size() == 0) return;
+  const bool have_old = old.start.size() == owners + 1 && old.size() > 0;
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (long i = 0; i < static_cast<long>(owners); ++i) {
+    for (int k = out->start[i]; k < out->start[i + 1]; ++k) {
+      out->hist[k] = ContactHistory{};
+      out->active[k] = 0;
+      if (with_rolling) out->rolling[k] = Vec3{};
+    }
+    if (!have_old) continue;
     const int o0 = old.start[i], o1 = old.start[i + 1];
     if (o0 == o1) continue;
+    auto take = [&](int k, int m) {
+      if (!old.active[m]) return;
+      out->hist[k] = old.hist[m];
+      out->active[k] = 1;
+      if (copy_rolling) out->rolling[k] = old.rolling[m];
+    };
+    // Built rows are ascending, so the two rows are merged in one walk; a row that SortSpheres
+    // re-numbered is not, and is searched.
+    bool ascending = true;
+    for (int m = o0 + 1; m < o1; ++m) ascending &= old.other[m - 1] < old.other[m];
+    for (int k = out->start[i] + 1; k < out->start[i + 1]; ++k)
+      ascending &= out->other[k - 1] < out->other[k];
+    if (ascending) {
+      int m = o0;
+      for (int k = out->start[i]; k < out->start[i + 1] && m < o1; ++k) {
+        const int j = out->other[k];
+        while (m < o1 && old.other[m] < j) ++m;
+        if (m < o1 && old.other[m] == j) take(k, m);
+      }
+      continue;
+    }
     for (int k = out->start[i]; k < out->start[i + 1]; ++k) {
       const int j = out->other[k];
       for (int m = o0; m < o1; ++m) {
         if (old.other[m] == j) {
-          if (old.active[m]) {
-            out->hist[k] = old.hist[m];
-            out->active[k] = 1;
-            if (copy_rolling) out->rolling[k] = old.rolling[m];
-          }
+          take(k, m);
           break;
         }
       }
@@ -206,8 +231,18 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                      const std::vector<int>& clump, double skin, int threads, bool with_rolling,
                      const NeighborList& old, NeighborList* out) {
   const int n = static_cast<int>(x.size());
-  // Size levels: sort radii, start a new level when r exceeds twice the level's smallest.
-  std::vector<double> radii(r.begin(), r.end());
+  // Size levels: sort the distinct radii, start a new level when r exceeds twice the level's
+  // smallest. A run has a handful of distinct radii (the flume two), so they are collected
+  // first: sorting all 452k radii of the flume took 5 % of each rebuild.
+  std::vector<double> radii;
+  constexpr size_t kFewRadii = 64;
+  for (double v : r) {
+    if (!radii.empty() && v == radii.back()) continue;
+    if (std::find(radii.begin(), radii.end(), v) != radii.end()) continue;
+    radii.push_back(v);
+    if (radii.size() > kFewRadii) break;
+  }
+  if (radii.size() > kFewRadii) radii.assign(r.begin(), r.end());
   std::sort(radii.begin(), radii.end());
   radii.erase(std::unique(radii.begin(), radii.end()), radii.end());
   std::vector<double> level_min;

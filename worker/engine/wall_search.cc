@@ -72,6 +72,24 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
   const bool use_grid = finite.size() > kGridThreshold;
   if (!use_grid) always.insert(always.end(), finite.begin(), finite.end());
   std::sort(always.begin(), always.end());
+  // Each tested-by-all finite primitive's bounding box grown by the largest reach: a sphere
+  // outside it cannot be within reach, and six comparisons are far cheaper than the closest
+  // point (the flume's box walls, chute and plate were 25 % of a rebuild of 452k spheres).
+  struct Tested {
+    int p;
+    bool bounded;
+    Vec3 lo, hi;
+  };
+  std::vector<Tested> tested;
+  for (int p : always) {
+    Tested t{p, prims[p].kind != PrimitiveKind::kPlane, {}, {}};
+    if (t.bounded) {
+      Bounds(prims[p], wall_offset[prims[p].wall], &t.lo, &t.hi);
+      t.lo = t.lo - Vec3{reach_max, reach_max, reach_max};
+      t.hi = t.hi + Vec3{reach_max, reach_max, reach_max};
+    }
+    tested.push_back(t);
+  }
 
   // Grid: a primitive goes into every cell whose centre is within reach_max + half a cell
   // diagonal of it, so a sphere in that cell within reach of the primitive always finds it.
@@ -108,8 +126,13 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
     for (int i = i0; i < i1; ++i) {
       row.clear();
       const double reach = r[i] + skin;
-      for (int p : always)
-        if (Near(prims[p], wall_offset[prims[p].wall], x[i], reach)) row.push_back(p);
+      const Vec3 xi = x[i];
+      for (const Tested& t : tested) {
+        if (t.bounded && ((xi.x < t.lo.x) | (xi.x > t.hi.x) | (xi.y < t.lo.y) | (xi.y > t.hi.y) |
+                          (xi.z < t.lo.z) | (xi.z > t.hi.z)))
+          continue;
+        if (Near(prims[t.p], wall_offset[prims[t.p].wall], xi, reach)) row.push_back(t.p);
+      }
       if (use_grid) {
         const auto it = grid.find(CellKey(static_cast<int64_t>(std::floor(x[i].x * inv_h)),
                                           static_cast<int64_t>(std::floor(x[i].y * inv_h)),
