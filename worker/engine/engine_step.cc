@@ -20,11 +20,19 @@ inline void RotateAboutBodyAxis(int k, double h, const Vec3& inv_inertia, Vec3& 
   const double ik = k == 0 ? inv_inertia.x : (k == 1 ? inv_inertia.y : inv_inertia.z);
   const double phi = h * lk * ik;
   // cos and sin of phi/2 (for the quaternion) and, by the double-angle formulas, of phi. The
-  // angle is tiny in a time step (|w| dt << 1): a Taylor series to x^9 is exact to rounding
-  // below |phi/2| = 0.1 and far cheaper than sincos, which took 8 % of a clump flow step.
+  // angle is tiny in a time step (|w| dt << 1): Taylor series are exact to rounding and far
+  // cheaper than sincos (8 % of a clump flow step). Below |phi/2| = 4e-3 (|w| < 800 rad/s at
+  // dt = 1e-5 s) the first omitted terms, x^6/720 and x^7/5040, are under 6e-18 of the value,
+  // and the short series with constant multipliers (x2 / 12 etc. are divisions: GCC may not
+  // turn them into products) shortens the dependent chain of a step's five rotations; below
+  // 0.1, terms to x^9.
   const double x = 0.5 * phi;
   double ch, sh;
-  if (std::abs(x) < 0.1) {
+  if (std::abs(x) < 4e-3) {
+    const double x2 = x * x;
+    ch = 1 - x2 * (0.5 - x2 * (1.0 / 24));
+    sh = x * (1 - x2 * (1.0 / 6 - x2 * (1.0 / 120)));
+  } else if (std::abs(x) < 0.1) {
     const double x2 = x * x;
     ch = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56 * (1 - x2 / 90))));
     sh = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42 * (1 - x2 / 72))));
