@@ -173,8 +173,8 @@ void Engine::ComputeForces() {
   stats_requested = false;
   records_requested = false;
   // Clumps collect the forces and torques of their spheres, and clear them for the next step
-  // while the lines are in cache (KickDrift clears only free spheres' loads: a separate pass
-  // clearing every load was 30 % of a 452k-sphere flume step, all of it memory traffic).
+  // while the lines are in cache (KickDrift clears only free spheres' loads, so no pass over
+  // every sphere's load remains).
   const long nc = static_cast<long>(c.size());
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (long k = 0; k < nc; ++k) {
