@@ -96,10 +96,12 @@ class JobStore {
                                                     int limit) = 0;
   virtual Result<std::vector<SweepRecord>> ListSweeps(int64_t after_id, int limit) = 0;
 
-  // Leases the oldest queued case to `worker_id` until now + duration (attempts + 1);
+  // Leases to `worker_id` until now + duration (attempts + 1) the oldest queued case among
+  // `preferred` (cases whose resume point that worker holds), else the oldest queued case;
   // nullopt when the queue is empty.
-  virtual Result<std::optional<CaseRecord>> LeaseNext(const std::string& worker_id, int64_t now,
-                                                      int64_t duration_ms) = 0;
+  virtual Result<std::optional<CaseRecord>> LeaseNext(
+      const std::string& worker_id, int64_t now, int64_t duration_ms,
+      const std::vector<int64_t>& preferred = {}) = 0;
   // Stores the latest progress and extends the lease; appends to the history when
   // `keep_in_history`.
   virtual Result<RenewOutcome> Renew(int64_t case_id, const std::string& lease_id,

@@ -405,17 +405,30 @@ Result<std::vector<SweepRecord>> SqliteJobStore::ListSweeps(int64_t after_id, in
 }
 
 Result<std::optional<CaseRecord>> SqliteJobStore::LeaseNext(const std::string& worker_id,
-                                                            int64_t now, int64_t duration_ms) {
+                                                            int64_t now, int64_t duration_ms,
+                                                            const std::vector<int64_t>& preferred) {
   std::lock_guard<std::mutex> lock(mu_);
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
-  Stmt q(db_, "SELECT id FROM cases WHERE state = 1 ORDER BY id LIMIT 1");
+  int64_t id = -1;
   Status st;
-  if (!q.Next(&st)) {
+  if (!preferred.empty()) {
+    std::string sql = "SELECT id FROM cases WHERE state = 1 AND id IN (";
+    for (size_t k = 0; k < preferred.size(); ++k) sql += k ? ",?" : "?";
+    sql += ") ORDER BY id LIMIT 1";
+    Stmt p(db_, sql.c_str());
+    for (size_t k = 0; k < preferred.size(); ++k) p.Int(static_cast<int>(k) + 1, preferred[k]);
+    if (p.Next(&st)) id = p.ColInt(0);
     DEM_RETURN_IF_ERROR(st);
-    return std::optional<CaseRecord>();
   }
-  const int64_t id = q.ColInt(0);
+  if (id < 0) {
+    Stmt q(db_, "SELECT id FROM cases WHERE state = 1 ORDER BY id LIMIT 1");
+    if (!q.Next(&st)) {
+      DEM_RETURN_IF_ERROR(st);
+      return std::optional<CaseRecord>();
+    }
+    id = q.ColInt(0);
+  }
   Stmt u(db_,
          "UPDATE cases SET state = 2, attempts = attempts + 1, worker_id = ?, lease_id = ?,"
          " started_ms = ?, deadline_ms = ?, progress = x'' WHERE id = ?");

@@ -35,7 +35,8 @@ class SqliteJobStore final : public JobStore {
                                             int limit) override;
   Result<std::vector<SweepRecord>> ListSweeps(int64_t after_id, int limit) override;
   Result<std::optional<CaseRecord>> LeaseNext(const std::string& worker_id, int64_t now,
-                                              int64_t duration_ms) override;
+                                              int64_t duration_ms,
+                                              const std::vector<int64_t>& preferred = {}) override;
   Result<RenewOutcome> Renew(int64_t case_id, const std::string& lease_id,
                              const std::string& progress, bool keep_in_history, int64_t now,
                              int64_t duration_ms) override;

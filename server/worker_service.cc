@@ -10,6 +10,7 @@ namespace dem::server {
 namespace {
 
 constexpr double kMaxLeaseWaitS = 30;
+constexpr int kMaxResumable = 1000;
 constexpr size_t kMaxChunkBytes = (1 << 20) + 1024;
 constexpr int64_t kMaxArtifactBytes = int64_t{4} << 30;
 
@@ -29,13 +30,23 @@ grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseR
   if (!(req->wait_s() >= 0 && req->wait_s() <= kMaxLeaseWaitS))
     return {grpc::StatusCode::INVALID_ARGUMENT,
             "wait_s = " + std::to_string(req->wait_s()) + " is out of range; allowed [0, 30] s"};
+  if (req->resumable_case_ids_size() > kMaxResumable)
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "resumable_case_ids has " + std::to_string(req->resumable_case_ids_size()) +
+                " ids; at most " + std::to_string(kMaxResumable)};
+  std::vector<int64_t> preferred;
+  for (int k = 0; k < req->resumable_case_ids_size(); ++k) {
+    DEM_GRPC_ASSIGN(id, ParseId(req->resumable_case_ids(k), 'c',
+                                "resumable_case_ids[" + std::to_string(k) + "]"));
+    preferred.push_back(id);
+  }
   const auto deadline = std::chrono::steady_clock::now() +
                         std::chrono::milliseconds(static_cast<int64_t>(req->wait_s() * 1000));
   uint64_t seen = b_->work.generation();
   while (true) {
     if (b_->draining) return {grpc::StatusCode::UNAVAILABLE, "demd is shutting down"};
     DEM_GRPC_ASSIGN(leased, b_->store->LeaseNext(req->worker_id(), b_->now_ms(),
-                                                 b_->options.lease_ms));
+                                                 b_->options.lease_ms, preferred));
     if (leased.has_value()) {
       const CaseRecord& c = *leased;
       resp->set_case_id(CaseId(c.id));

@@ -33,9 +33,11 @@ ClumpTemplate Tetra() {
 }
 
 std::unique_ptr<Simulation> MakeSim(int threads, bool clumps, double ly, int* tmpl,
-                                    double skin = 0.001, SimdLevel simd = SimdLevel::kAuto) {
+                                    double skin = 0.001, SimdLevel simd = SimdLevel::kAuto,
+                                    long sort_every = -1) {
   SimulationOptions so;
   so.simd = simd;
+  if (sort_every >= 0) so.sort_every = sort_every;
   so.time_step = kDt;
   so.skin = skin;
   so.threads = threads;
@@ -178,7 +180,8 @@ Result<Column> BuildSettledColumn(const ColumnOptions& o) {
       settled.push_back({b.position, b.velocity, b.angular_velocity, b.orientation});
     if (!cache.empty()) SaveCache(cache, settled);
   }
-  col.sim = MakeSim(o.threads, o.clumps, kColumnWidth * tiles, &tmpl, o.skin, o.simd);
+  col.sim = MakeSim(o.threads, o.clumps, kColumnWidth * tiles, &tmpl, o.skin, o.simd,
+                    o.sort_every);
   for (int t = 0; t < tiles; ++t) {
     for (const Placed& p : settled) {
       BodyInit b;

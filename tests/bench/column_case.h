@@ -15,6 +15,7 @@ struct ColumnOptions {
   bool clumps = false;       // same mass as 4-sphere tetrahedral clumps (edge = r = 2 mm)
   int threads = 1;
   double skin = 0.001;       // m, Verlet skin of the timed run (LIGGGHTS's case: 1 mm)
+  long sort_every = -1;      // steps between spatial sorts of the timed run (-1: the engine's)
   SimdLevel simd = SimdLevel::kAuto;  // contact kernel width of the timed run
   long settle_steps = 30000;
   std::string cache_dir;     // settled columns are cached here ("" = no cache)

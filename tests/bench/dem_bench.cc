@@ -21,6 +21,7 @@ int Usage(const char* why) {
   std::fprintf(stderr,
                "usage: dem-bench column-collapse --spheres N --steps S --threads T [--clumps]\n"
                "                 [--settle-steps K] [--cache DIR] [--skin M] [--simd W]\n"
+               "                 [--sort-every N]\n"
                "  --spheres N       spheres, a multiple of 20000 (default 20000)\n"
                "  --steps S         timed collapse steps (default 20000)\n"
                "  --threads T       OpenMP threads for the timed run (default 1)\n"
@@ -29,6 +30,8 @@ int Usage(const char* why) {
                "                    LIGGGHTS case)\n"
                "  --simd W          contact kernel width: auto (default: the widest this CPU\n"
                "                    has), sse2, avx2 or avx512; all give the same bits\n"
+               "  --sort-every N    steps between spatial sorts of the spheres in the timed run\n"
+               "                    (default 1000, the engine's; 0 never sorts)\n"
                "  --settle-steps K  settling steps before the gate opens (default 30000)\n"
                "  --cache DIR       where settled columns are kept (default $XDG_CACHE_HOME or\n"
                "                    ~/.cache/demsvc; 'none' disables)\n");
@@ -75,6 +78,13 @@ int main(int argc, char** argv) {
       if (k + 1 >= argc || !(std::strtod(argv[k + 1], nullptr) > 0))
         return Usage("--skin needs a length > 0 in metres");
       o.skin = std::strtod(argv[++k], nullptr);
+    } else if (a == "--sort-every") {
+      long v = 0;
+      const bool zero = k + 1 < argc && std::string(argv[k + 1]) == "0";
+      if (zero) ++k;
+      if (!zero && !value(&v))
+        return Usage("--sort-every needs a number of steps >= 0 (0: never sort)");
+      o.sort_every = v;
     } else if (a == "--simd") {
       const std::string w = k + 1 < argc ? argv[k + 1] : "";
       bool known = false;

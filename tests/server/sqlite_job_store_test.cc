@@ -98,6 +98,23 @@ TEST_F(StoreTest, EachCaseIsLeasedToOneWorkerAtATime) {
   EXPECT_EQ(all.size(), 200u);  // no case went to two workers
 }
 
+TEST_F(StoreTest, LeaseGivesAWorkerTheCaseItCanResumeFirst) {
+  auto a = store_->AddCase(Case(30, 0), "", 0);
+  auto b = store_->AddCase(Case(45, 30), "", 0);
+  auto c = store_->AddCase(Case(65, 50), "", 0);
+  ASSERT_TRUE(a.ok() && b.ok() && c.ok());
+  // Ids that are not queued (unknown, or leased already) are passed over.
+  auto l = store_->LeaseNext("w1", 10, 1000, {999, c->id, b->id});
+  ASSERT_TRUE(l.ok() && l->has_value());
+  EXPECT_EQ((*l)->id, b->id);  // the oldest of the preferred
+  l = store_->LeaseNext("w2", 10, 1000, {b->id});
+  ASSERT_TRUE(l.ok() && l->has_value());
+  EXPECT_EQ((*l)->id, a->id);  // b is leased: the oldest queued
+  l = store_->LeaseNext("w3", 10, 1000);
+  ASSERT_TRUE(l.ok() && l->has_value());
+  EXPECT_EQ((*l)->id, c->id);
+}
+
 TEST_F(StoreTest, ExpiredLeaseRequeuesThenFailsAfterTheLimit) {
   auto a = store_->AddCase(Case(45, 30), "", 0);
   ASSERT_TRUE(a.ok());

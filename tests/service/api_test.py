@@ -143,6 +143,8 @@ class BadRequestTest(ServiceCase):
             ("case_id", lambda: jobs.DownloadArtifact(J.DownloadArtifactRequest(case_id="1", name="a")).next()),
             ("worker_id", lambda: work.Lease(pb.ws.LeaseRequest(worker_id="", wait_s=0))),
             ("wait_s", lambda: work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=100))),
+            ("resumable_case_ids[1]", lambda: work.Lease(pb.ws.LeaseRequest(
+                worker_id="w", wait_s=0, resumable_case_ids=["c-1", "s-2"]))),
             ("case_id", lambda: work.Complete(pb.ws.CompleteRequest(case_id="c-x", lease_id="l"))),
         ]
         for field, call in bad:
@@ -167,8 +169,14 @@ class BadRequestTest(ServiceCase):
                 call()
             self.assertEqual(cm.exception.code(), grpc.StatusCode.NOT_FOUND)
         ok = jobs.SubmitCase(J.SubmitCaseRequest(spec=case_spec(pb)))
-        lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
-        self.assertEqual(lease.case_id, ok.case.id)
+        later = jobs.SubmitCase(J.SubmitCaseRequest(spec=case_spec(pb, slope=65.0)))
+        # A worker holding a resume point of the later case gets it before the older one.
+        resumed = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1,
+                                                resumable_case_ids=["c-999", later.case.id]))
+        self.assertEqual(resumed.case_id, later.case.id)
+        lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1,
+                                              resumable_case_ids=[later.case.id]))
+        self.assertEqual(lease.case_id, ok.case.id)  # the preferred one is no longer queued
         with self.assertRaises(grpc.RpcError) as cm:
             work.Complete(pb.ws.CompleteRequest(case_id=ok.case.id, lease_id="not-mine"))
         self.assertEqual(cm.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)

@@ -27,6 +27,22 @@ using Clock = std::chrono::steady_clock;
 
 constexpr double kLeaseWaitS = 5;
 constexpr size_t kChunkBytes = 1 << 20;
+// Matches demd's limit on LeaseRequest.resumable_case_ids.
+constexpr size_t kMaxResumable = 1000;
+
+// The case folders ("c-N") under `work_dir` that hold a resume point, at most `max`.
+std::vector<std::string> ResumableCases(const std::string& work_dir, size_t max) {
+  std::vector<std::string> out;
+  std::error_code ec;
+  for (fs::directory_iterator it(work_dir, ec), end; !ec && it != end; it.increment(ec)) {
+    const std::string name = it->path().filename().string();
+    if (name.rfind("c-", 0) != 0 || !it->is_directory(ec)) continue;
+    const Result<scene::ResumePointInfo> point = scene::ReadResumePoint(it->path().string());
+    if (point.ok() && point->exists) out.push_back(name);
+    if (out.size() >= max) break;
+  }
+  return out;
+}
 
 bool Retryable(const grpc::Status& s) {
   return s.error_code() == grpc::StatusCode::UNAVAILABLE ||
@@ -345,6 +361,10 @@ int Agent::Run() {
     v1::LeaseRequest req;
     req.set_worker_id(id_);
     req.set_wait_s(kLeaseWaitS);
+    // Cases this worker can carry on from a resume point go first (demd picks the oldest
+    // queued one of them).
+    for (const std::string& c : ResumableCases(o_.work_dir, kMaxResumable))
+      req.add_resumable_case_ids(c);
     v1::LeaseResponse lease;
     const grpc::Status s = stub_->Lease(&ctx, req, &lease);
     if (s.ok()) {
