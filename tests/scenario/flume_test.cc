@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -153,42 +154,53 @@ TEST(FlumeTest, CostEstimateOfQuickFitsTheBudget) {
 // The tiny preset at 30 and 65 degrees: the steeper chute sends the material further and
 // leaves a thinner deposit (the paper's Table 4: runout up, maximum thickness down). Without
 // stones: in tiny, a few coarse clumps 0.14 m across would set the maximum thickness alone.
-// The two cases run side by side, one thread each.
+// Three replicates per slope, compared by their means: a tiny deposit's maximum thickness (the
+// highest sphere top) scatters by about 0.01 m between packings, as much as the slope moves it,
+// so one replicate each went either way as rounding-level engine changes moved the flow (with
+// 57a53e5: 30 deg 0.127, 0.118, 0.140 m; 65 deg 0.135, 0.112, 0.109 m). The runout differs
+// by twice itself and is checked case by case. Six cases, two at a time, one thread each.
 TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
   const std::string root = testing::TempDir() + "/flume_case_test";
   std::filesystem::remove_all(root);
-  double runout[2], thickness[2];
+  constexpr int kReplicates = 3, kCases = 2 * kReplicates;
   const double slopes[2] = {30, 65};
-  Result<CaseResult> results[2] = {Status::Internal("not run"), Status::Internal("not run")};
-  std::string dirs[2];
+  std::vector<Result<CaseResult>> results(kCases, Status::Internal("not run"));
+  std::vector<std::string> dirs(kCases);
+  for (int k = 0; k < kCases; ++k) dirs[k] = root + "/s" + std::to_string(k);
+  // Case k: slope k % 2, replicate k / 2.
   std::vector<std::thread> workers;
-  for (int k = 0; k < 2; ++k) {
-    dirs[k] = root + "/s" + std::to_string(k);
-    workers.emplace_back([&, k] {
-      CaseSpec c;
-      c.slope_deg = slopes[k];
-      c.stone_pct = 0;
-      c.preset = "tiny";
-      CaseRunOptions o;
-      o.out_dir = dirs[k];
-      o.progress = nullptr;
-      o.threads = 1;
-      results[k] = RunCase(c, o);
+  for (int w = 0; w < 2; ++w) {
+    workers.emplace_back([&, w] {
+      for (int k = w; k < kCases; k += 2) {
+        CaseSpec c;
+        c.slope_deg = slopes[k % 2];
+        c.stone_pct = 0;
+        c.preset = "tiny";
+        c.replicate = k / 2;
+        CaseRunOptions o;
+        o.out_dir = dirs[k];
+        o.progress = nullptr;
+        o.threads = 1;
+        results[k] = RunCase(c, o);
+      }
     });
   }
   for (std::thread& t : workers) t.join();
-  for (int k = 0; k < 2; ++k) {
-    CaseRunOptions o;
-    o.out_dir = dirs[k];
+  double mean_thickness[2] = {0, 0};
+  for (int k = 0; k < kCases; ++k) {
     Result<CaseResult>& r = results[k];
     ASSERT_TRUE(r.ok()) << r.status().message();
     EXPECT_FALSE(r->deposit.empty);
-    runout[k] = r->scalars.at("runout_m");
-    thickness[k] = r->scalars.at("max_thickness_m");
+    mean_thickness[k % 2] += r->scalars.at("max_thickness_m") / kReplicates;
     EXPECT_GT(r->scalars.at("deposited_mass_kg"), 0.5 * 30.0);
+    if (k % 2 == 1) {  // 65 deg against 30 deg, same replicate
+      EXPECT_GT(r->scalars.at("runout_m"), results[k - 1]->scalars.at("runout_m"))
+          << "replicate " << k / 2;
+    }
+    if (k >= 2) continue;
     for (const char* f : {"result.json", "case_series.csv", "outline.geojson", "force_pdf.csv"})
-      EXPECT_TRUE(std::filesystem::exists(o.out_dir + "/" + f)) << f;
-    std::ifstream in(o.out_dir + "/result.json");
+      EXPECT_TRUE(std::filesystem::exists(dirs[k] + "/" + f)) << f;
+    std::ifstream in(dirs[k] + "/result.json");
     std::stringstream text;
     text << in.rdbuf();
     for (const char* key : {"\"runout_m\"", "\"width_m\"", "\"max_thickness_m\"", "\"area_m2\"",
@@ -197,8 +209,9 @@ TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
                             "\"stop_reason\""})
       EXPECT_NE(text.str().find(key), std::string::npos) << key;
   }
-  EXPECT_GT(runout[1], runout[0]);
-  EXPECT_LT(thickness[1], thickness[0]);
+  std::printf("  mean maximum thickness over %d replicates: 30 deg %.4f m, 65 deg %.4f m\n",
+              kReplicates, mean_thickness[0], mean_thickness[1]);
+  EXPECT_LT(mean_thickness[1], mean_thickness[0]);
 }
 
 // A case stopped part way through its run stage (a worker stopping) and resumed gives the
