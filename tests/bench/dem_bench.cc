@@ -38,10 +38,11 @@ int Usage(const char* why) {
   return 2;
 }
 
-bool ParseLong(const char* s, long* out) {
+// A whole decimal number >= `min`.
+bool ParseLong(const char* s, long min, long* out) {
   char* end = nullptr;
   const long v = std::strtol(s, &end, 10);
-  if (!end || *end || v <= 0) return false;
+  if (!end || end == s || *end || v < min) return false;
   *out = v;
   return true;
 }
@@ -61,8 +62,8 @@ int main(int argc, char** argv) {
                           : std::string(home ? home : "/tmp") + "/.cache/demsvc";
   for (int k = 2; k < argc; ++k) {
     const std::string a = argv[k];
-    auto value = [&](long* out) {
-      if (k + 1 >= argc || !ParseLong(argv[k + 1], out)) return false;
+    auto value = [&](long* out, long min = 1) {
+      if (k + 1 >= argc || !ParseLong(argv[k + 1], min, out)) return false;
       ++k;
       return true;
     };
@@ -80,9 +81,7 @@ int main(int argc, char** argv) {
       o.skin = std::strtod(argv[++k], nullptr);
     } else if (a == "--sort-every") {
       long v = 0;
-      const bool zero = k + 1 < argc && std::string(argv[k + 1]) == "0";
-      if (zero) ++k;
-      if (!zero && !value(&v))
+      if (!value(&v, 0))
         return Usage("--sort-every needs a number of steps >= 0 (0: never sort)");
       o.sort_every = v;
     } else if (a == "--simd") {

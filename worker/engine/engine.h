@@ -131,6 +131,7 @@ class Engine {
   // page faults included, was 50 of the 225 ms of a 452k-sphere build).
   NeighborList spare_pairs, spare_wall_pairs;
   std::vector<Vec3> x_at_build;
+  std::vector<double> build_r;  // radii in sphere order, scratch of Rebuild
   std::vector<Vec3> wall_offset_at_build;
   long builds = 0;
   long last_sort_step = 0;

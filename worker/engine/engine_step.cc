@@ -107,8 +107,11 @@ bool Engine::NeedsRebuild() const {
 
 void Engine::Rebuild() {
   const int n = static_cast<int>(s.size());
-  std::vector<Vec3> x(n);
-  std::vector<double> r(n);
+  // The positions the lists are built from are the ones later moves are measured against.
+  std::vector<Vec3>& x = x_at_build;
+  std::vector<double>& r = build_r;
+  x.resize(n);
+  r.resize(n);
   for (int i = 0; i < n; ++i) {
     x[i] = s.p[i].x;
     r[i] = s.p[i].r;
@@ -119,7 +122,6 @@ void Engine::Rebuild() {
   BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
                 spare_wall_pairs, &wall_pairs);
 
-  x_at_build = std::move(x);
   wall_offset_at_build = wall_offset;
   ++builds;
 

@@ -200,29 +200,13 @@ void InitHistory(bool with_rolling, int threads, const NeighborList& old, Neighb
       out->active[k] = 1;
       if (copy_rolling) out->rolling[k] = old.rolling[m];
     };
-    // Built rows are ascending, so the two rows are merged in one walk; a row that SortSpheres
-    // re-numbered is not, and is searched.
-    bool ascending = true;
-    for (int m = o0 + 1; m < o1; ++m) ascending &= old.other[m - 1] < old.other[m];
-    for (int k = out->start[i] + 1; k < out->start[i + 1]; ++k)
-      ascending &= out->other[k - 1] < out->other[k];
-    if (ascending) {
-      int m = o0;
-      for (int k = out->start[i]; k < out->start[i + 1] && m < o1; ++k) {
-        const int j = out->other[k];
-        while (m < o1 && old.other[m] < j) ++m;
-        if (m < o1 && old.other[m] == j) take(k, m);
-      }
-      continue;
-    }
-    for (int k = out->start[i]; k < out->start[i + 1]; ++k) {
+    // Both rows ascending (built rows are sorted, and so are SortSpheres' re-numbered ones):
+    // one merge walk.
+    int m = o0;
+    for (int k = out->start[i]; k < out->start[i + 1] && m < o1; ++k) {
       const int j = out->other[k];
-      for (int m = o0; m < o1; ++m) {
-        if (old.other[m] == j) {
-          take(k, m);
-          break;
-        }
-      }
+      while (m < o1 && old.other[m] < j) ++m;
+      if (m < o1 && old.other[m] == j) take(k, m);
     }
   }
 }

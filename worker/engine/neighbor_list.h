@@ -39,7 +39,8 @@ void AssembleList(const std::vector<std::vector<int>>& parts, const std::vector<
                   bool with_rolling, const NeighborList& old, NeighborList* out);
 
 // Sizes the histories of `out` for its pairs (zero, inactive), then copies the history of each
-// pair found in `old` (same owner and partner) that was active there.
+// pair found in `old` (same owner and partner) that was active there. The rows of both lists
+// must be ascending.
 void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out);
 
 }  // namespace dem

@@ -68,6 +68,23 @@ NeighborList RemapPairs(const NeighborList& list, const std::vector<int>& new_of
         out.rolling[pb] = -list.rolling[k];
       }
     }
+  // Rows ascending, as built lists are, so that the next build's InitHistory merges them.
+  // Rows hold a sphere's contacts (a handful): insertion sort, history moving with its pair.
+  for (int i = 0; i < n; ++i)
+    for (int k = out.start[i] + 1; k < out.start[i + 1]; ++k) {
+      const int o = out.other[k];
+      const ContactHistory h = out.hist[k];
+      const Vec3 rl = rolling ? out.rolling[k] : Vec3{};
+      int m = k;
+      for (; m > out.start[i] && out.other[m - 1] > o; --m) {
+        out.other[m] = out.other[m - 1];
+        out.hist[m] = out.hist[m - 1];
+        if (rolling) out.rolling[m] = out.rolling[m - 1];
+      }
+      out.other[m] = o;
+      out.hist[m] = h;
+      if (rolling) out.rolling[m] = rl;
+    }
   return out;
 }
 
