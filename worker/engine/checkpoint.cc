@@ -9,59 +9,13 @@
 #include <type_traits>
 #include <vector>
 
+#include "worker/engine/byte_io.h"
 #include "worker/engine/engine.h"
 
 namespace dem {
 namespace {
 
 constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '4'};
-
-class Writer {
- public:
-  explicit Writer(FILE* f) : f_(f) {}
-  template <class T>
-  void Put(const T& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    ok_ = ok_ && std::fwrite(&v, sizeof(T), 1, f_) == 1;
-  }
-  template <class T>
-  void PutVec(const std::vector<T>& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
-    Put<uint64_t>(v.size());
-    if (!v.empty()) ok_ = ok_ && std::fwrite(v.data(), sizeof(T), v.size(), f_) == v.size();
-  }
-  bool ok() const { return ok_; }
-
- private:
-  FILE* f_;
-  bool ok_ = true;
-};
-
-class Reader {
- public:
-  explicit Reader(FILE* f) : f_(f) {}
-  template <class T>
-  void Get(T& v) {
-    ok_ = ok_ && std::fread(&v, sizeof(T), 1, f_) == 1;
-  }
-  // Reads a vector; `expect` >= 0 requires that length.
-  template <class T>
-  void GetVec(std::vector<T>& v, long expect = -1) {
-    uint64_t n = 0;
-    Get(n);
-    if (!ok_ || (expect >= 0 && n != static_cast<uint64_t>(expect)) || n > (1ull << 34)) {
-      ok_ = false;
-      return;
-    }
-    v.resize(n);
-    if (n) ok_ = ok_ && std::fread(v.data(), sizeof(T), n, f_) == n;
-  }
-  bool ok() const { return ok_; }
-
- private:
-  FILE* f_;
-  bool ok_ = true;
-};
 
 // Quaternions as plain 4-doubles (Eigen's type is not trivially copyable in every build).
 std::vector<std::array<double, 4>> PackQ(const std::vector<Eigen::Quaterniond>& q) {
@@ -70,7 +24,7 @@ std::vector<std::array<double, 4>> PackQ(const std::vector<Eigen::Quaterniond>& 
   return out;
 }
 
-void PutList(Writer& w, const NeighborList& l) {
+void PutList(ByteWriter& w, const NeighborList& l) {
   w.PutVec(l.start);
   w.PutVec(l.other);
   w.PutVec(l.hist);
@@ -78,7 +32,7 @@ void PutList(Writer& w, const NeighborList& l) {
   w.PutVec(l.rolling);
 }
 
-void GetList(Reader& r, NeighborList& l, long owners) {
+void GetList(ByteReader& r, NeighborList& l, long owners) {
   r.GetVec(l.start, owners + 1);
   r.GetVec(l.other);
   r.GetVec(l.hist, static_cast<long>(l.other.size()));
@@ -93,7 +47,7 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   const std::string tmp = path + ".tmp";
   FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) return Status::IoError("cannot open " + tmp + ": " + std::strerror(errno));
-  Writer w(f);
+  ByteWriter w(f);
   for (char ch : kMagic) w.Put(ch);
   w.Put<uint64_t>(s.size());
   w.Put<uint64_t>(c.size());
@@ -149,7 +103,7 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   if (!initialized) return Status::FailedPrecondition("checkpoint: Initialize() first");
   FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) return Status::IoError("cannot open " + path + ": " + std::strerror(errno));
-  Reader r(f);
+  ByteReader r(f);
   char magic[8];
   for (char& ch : magic) r.Get(ch);
   if (!r.ok() || std::memcmp(magic, kMagic, 8) != 0) {
@@ -217,7 +171,7 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   r.GetVec(thread_begin);
   GetList(r, pairs, n);
   GetList(r, wall_pairs, n);
-  const bool ok = r.ok() && std::fgetc(f) == EOF && saved_dt > 0 &&
+  const bool ok = r.ok() && r.at_end() && saved_dt > 0 &&
                   pairs.start.size() == static_cast<size_t>(n + 1) &&
                   wall_pairs.start.size() == static_cast<size_t>(n + 1);
   std::fclose(f);

@@ -6,6 +6,7 @@
 #include <type_traits>
 
 #include "worker/analysis/force_pdf.h"
+#include "worker/engine/byte_io.h"
 #include "worker/scenario/flume.h"
 #include "worker/scenario/result_files.h"
 #include "worker/scene/runner.h"
@@ -47,24 +48,19 @@ namespace {
 // The time series so far, as bytes (a resume point keeps it): CaseSample is plain data.
 static_assert(std::is_trivially_copyable_v<analysis::CaseSample>);
 std::string EncodeSeries(const std::vector<analysis::CaseSample>& series) {
-  const uint64_t n = series.size(), size = sizeof(analysis::CaseSample);
-  std::string out(reinterpret_cast<const char*>(&n), sizeof n);
-  out.append(reinterpret_cast<const char*>(&size), sizeof size);
-  out.append(reinterpret_cast<const char*>(series.data()), n * size);
-  return out;
+  ByteWriter w;
+  w.Put<uint64_t>(sizeof(analysis::CaseSample));
+  w.PutVec(series);
+  return w.bytes();
 }
 
 Status DecodeSeries(const std::string& bytes, std::vector<analysis::CaseSample>* series) {
-  uint64_t n = 0, size = 0;
-  if (bytes.size() >= 2 * sizeof n) {
-    std::memcpy(&n, bytes.data(), sizeof n);
-    std::memcpy(&size, bytes.data() + sizeof n, sizeof size);
-  }
-  if (bytes.size() < 2 * sizeof n || size != sizeof(analysis::CaseSample) ||
-      (bytes.size() - 2 * sizeof n) != n * size)
+  ByteReader r(bytes);
+  uint64_t size = 0;
+  r.Get(size);
+  if (r.ok() && size == sizeof(analysis::CaseSample)) r.GetVec(*series);
+  if (!r.ok() || size != sizeof(analysis::CaseSample) || !r.at_end())
     return Status::InvalidArgument("resume point: the case's time series is corrupt");
-  series->resize(n);
-  std::memcpy(series->data(), bytes.data() + 2 * sizeof n, n * size);
   return Status::Ok();
 }
 

@@ -10,6 +10,7 @@
 #include <string_view>
 #include <type_traits>
 
+#include "worker/engine/byte_io.h"
 #include "worker/scene/json_reader.h"
 #include "worker/scene/json_writer.h"
 #include "worker/scene/run_output.h"
@@ -132,60 +133,14 @@ struct ResumeState {
 constexpr char kResumeMagic[] = "demsvc-resume-1\n";
 constexpr const char* kResumeStateFile = "resume_state.bin";
 
-class Bytes {
- public:
-  template <class T>
-  void Put(const T& v) {
-    static_assert(std::is_arithmetic_v<T>);
-    s_.append(reinterpret_cast<const char*>(&v), sizeof v);
-  }
-  void Put(const std::string& v) {
-    Put(static_cast<uint64_t>(v.size()));
-    s_ += v;
-  }
-  const std::string& str() const { return s_; }
-
- private:
-  std::string s_;
-};
-
-class BytesReader {
- public:
-  explicit BytesReader(std::string_view s) : s_(s) {}
-  template <class T>
-  void Get(T& v) {
-    static_assert(std::is_arithmetic_v<T>);
-    if (!Take(sizeof v)) return;
-    std::memcpy(&v, s_.data() + at_ - sizeof v, sizeof v);
-  }
-  void Get(std::string& v) {
-    uint64_t n = 0;
-    Get(n);
-    if (n > s_.size() || !Take(n)) return;
-    v.assign(s_.data() + at_ - n, n);
-  }
-  bool ok() const { return ok_; }
-  bool at_end() const { return at_ == s_.size(); }
-
- private:
-  bool Take(size_t n) {
-    if (!ok_ || s_.size() - at_ < n) return ok_ = false;
-    at_ += n;
-    return true;
-  }
-  std::string_view s_;
-  size_t at_ = 0;
-  bool ok_ = true;
-};
-
 std::string Encode(const ResumeState& st) {
-  Bytes b;
-  b.Put(std::string(kResumeMagic));
-  b.Put(st.key);
+  ByteWriter b;
+  b.PutString(std::string(kResumeMagic));
+  b.PutString(st.key);
   b.Put(st.step);
   b.Put(st.stage);
   b.Put(st.settle_rest_since);
-  b.Put(st.settle_reason);
+  b.PutString(st.settle_reason);
   b.Put(st.settle_steps);
   b.Put(st.settle_time);
   for (double v : {st.t0, st.next_row, st.next_snapshot, st.next_checkpoint, st.run_rest_since,
@@ -197,26 +152,26 @@ std::string Encode(const ResumeState& st) {
   b.Put(static_cast<uint64_t>(st.out.pvd.size()));
   for (const PvdEntry& e : st.out.pvd) {
     b.Put(e.time);
-    b.Put(e.file);
+    b.PutString(e.file);
     b.Put(static_cast<int32_t>(e.part));
   }
-  b.Put(st.caller);
-  b.Put(st.checkpoint);
-  return b.str();
+  b.PutString(st.caller);
+  b.PutString(st.checkpoint);
+  return b.bytes();
 }
 
 Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
-  BytesReader r(bytes);
+  ByteReader r(bytes);
   ResumeState st;
   std::string magic;
-  r.Get(magic);
+  r.GetString(magic);
   if (magic != kResumeMagic)
     return Status::InvalidArgument(path + ": not a resume point of this runner version");
-  r.Get(st.key);
+  r.GetString(st.key);
   r.Get(st.step);
   r.Get(st.stage);
   r.Get(st.settle_rest_since);
-  r.Get(st.settle_reason);
+  r.GetString(st.settle_reason);
   r.Get(st.settle_steps);
   r.Get(st.settle_time);
   for (double* v : {&st.t0, &st.next_row, &st.next_snapshot, &st.next_checkpoint,
@@ -235,13 +190,13 @@ Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
     PvdEntry e;
     int32_t part = 0;
     r.Get(e.time);
-    r.Get(e.file);
+    r.GetString(e.file);
     r.Get(part);
     e.part = part;
     st.out.pvd.push_back(e);
   }
-  r.Get(st.caller);
-  r.Get(st.checkpoint);
+  r.GetString(st.caller);
+  r.GetString(st.checkpoint);
   if (!r.ok() || !r.at_end() || (st.stage != 0 && st.stage != 1) ||
       st.checkpoint.find('/') != std::string::npos)
     return Status::InvalidArgument(path + ": resume point is truncated or corrupt");
