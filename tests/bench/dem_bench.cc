@@ -133,6 +133,7 @@ int main(int argc, char** argv) {
       sim.options().skin);
   if (col->settle_seconds > 0) std::printf("# settled in %.1f s\n", col->settle_seconds);
   const long builds0 = sim.neighbor_builds();
+  const dem::StepTimes times0 = sim.step_times();
   double contact_sum = 0;
   long samples = 0;
   const auto t0 = std::chrono::steady_clock::now();
@@ -148,6 +149,13 @@ int main(int argc, char** argv) {
   std::printf("# timed steps=%ld wall_s=%.3f neighbour_builds=%ld mean_contacts_per_sphere=%.3f\n",
               steps, wall, sim.neighbor_builds() - builds0,
               samples ? contact_sum / samples : 2.0 * sim.num_contacts() / sim.num_spheres());
+  const dem::StepTimes t1 = sim.step_times();
+  const double parts[] = {t1.integrate - times0.integrate, t1.rebuild - times0.rebuild,
+                          t1.pair_forces - times0.pair_forces,
+                          t1.wall_forces - times0.wall_forces, t1.other - times0.other};
+  std::printf("# time per part (s): integrate %.3f, rebuild %.3f, pair forces %.3f, "
+              "wall forces %.3f, other %.3f\n",
+              parts[0], parts[1], parts[2], parts[3], parts[4]);
   if (o.clumps)
     std::printf("# clump-steps/s: %.6g\n", static_cast<double>(sim.num_bodies()) * steps / wall);
   std::printf("sphere-steps/s: %.6g\n", rate);

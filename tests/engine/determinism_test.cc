@@ -4,6 +4,7 @@
 // built simulation continues bit for bit.
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <fstream>
@@ -338,6 +339,22 @@ TEST(DeterminismTest, SpatialSortingChangesOnlyRounding) {
   EXPECT_LT(d200.max_dx, 1e-9);
   EXPECT_LT(d1000.mean_dx, 1e-7);
   EXPECT_EQ(a.sim->num_contacts(), b.sim->num_contacts());
+}
+
+// The step-time parts account for the time spent in Step (clock reads aside), each in its own
+// place: a clump pile with sorting and a small skin has rebuilds, contacts and wall contacts.
+TEST(StepTimesTest, PartsAddUpToTheTimeInStep) {
+  Pile p = BuildPile(2, 6, 6, 6, true, false, 50);
+  const StepTimes before = p.sim->step_times();
+  EXPECT_EQ(before.total(), 0.0);  // Initialize's own force pass is not a step
+  const auto t0 = std::chrono::steady_clock::now();
+  p.sim->Run(300);
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const StepTimes t = p.sim->step_times();
+  for (double part : {t.integrate, t.rebuild, t.pair_forces, t.wall_forces}) EXPECT_GT(part, 0.0);
+  EXPECT_GE(t.other, 0.0);
+  EXPECT_LE(t.total(), wall);
+  EXPECT_GT(t.total(), 0.9 * wall);
 }
 
 }  // namespace

@@ -215,6 +215,7 @@ Status Engine::Initialize() {
   Rebuild();
   ZeroLoads();
   ComputeForces();
+  times = StepTimes{};  // Step's parts only
   return Status::Ok();
 }
 

@@ -134,6 +134,7 @@ class Engine {
   std::vector<double> build_r;  // radii in sphere order, scratch of Rebuild
   std::vector<Vec3> wall_offset_at_build;
   long builds = 0;
+  StepTimes times;
   long last_sort_step = 0;
   std::vector<int> thread_begin;  // sphere ranges per thread for the pair loop
 

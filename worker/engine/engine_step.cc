@@ -2,6 +2,7 @@
 #include <omp.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "worker/engine/engine.h"
@@ -10,6 +11,9 @@
 
 namespace dem {
 namespace {
+
+using Clock = std::chrono::steady_clock;
+double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
 // Rotates body-frame angular momentum `lb` and orientation `q` by the exact flow of the
 // sub-Hamiltonian L_k^2 / 2 I_k over time h: a rotation about body axis k by phi = h L_k / I_k
@@ -74,15 +78,25 @@ inline Vec3 RotateT(const Eigen::Matrix3d& m, Vec3 v) {
 }  // namespace
 
 void Engine::Step() {
+  const Clock::time_point t0 = Clock::now();
   KickDrift();
+  const Clock::time_point t1 = Clock::now();
+  times.integrate += Seconds(t1 - t0);
   time += dt;
   ++step;
   UpdateWalls(time);
+  double rebuild_s = 0;
   if (NeedsRebuild()) {
+    const Clock::time_point r0 = Clock::now();
     if (opt.sort_every > 0 && step - last_sort_step >= opt.sort_every) SortSpheres();
     Rebuild();
+    rebuild_s = Seconds(Clock::now() - r0);
+    times.rebuild += rebuild_s;
   }
-  ComputeForces();
+  const double forces_before = times.pair_forces + times.wall_forces;
+  ComputeForces();  // adds its pair and wall parts
+  const double forces_s = times.pair_forces + times.wall_forces - forces_before;
+  times.other += Seconds(Clock::now() - t1) - rebuild_s - forces_s;
   // The closing half kick of velocity Verlet is folded into the next step's opening one (one
   // pass over the spheres instead of two); Stats and snapshots add it when they report.
   half_kick_pending = true;
@@ -164,8 +178,13 @@ void Engine::ComputeForces() {
     for (auto& v : stats_acc) std::fill(v.begin(), v.end(), ContactAcc{});
   records_valid = want_stats && records_requested;
   records.assign(records_valid ? threads : 0, {});
+  const Clock::time_point t0 = Clock::now();
   PairForces();
+  const Clock::time_point t1 = Clock::now();
   WallForces();
+  const Clock::time_point t2 = Clock::now();
+  times.pair_forces += Seconds(t1 - t0);
+  times.wall_forces += Seconds(t2 - t1);
   if (want_stats) {
     last_stats.assign(NumTypes(), ContactAcc{});
     for (const auto& v : stats_acc)

@@ -159,6 +159,7 @@ int Simulation::num_spheres() const { return static_cast<int>(engine_->s.size())
 int Simulation::num_contacts() const { return engine_->last_contacts; }
 SimdLevel Simulation::simd_level() const { return engine_->simd; }
 long Simulation::neighbor_builds() const { return engine_->builds; }
+StepTimes Simulation::step_times() const { return engine_->times; }
 Snapshot Simulation::TakeSnapshot() const { return engine_->TakeSnapshot(); }
 const SimulationOptions& Simulation::options() const { return engine_->opt; }
 const MaterialTable& Simulation::materials() const { return engine_->materials; }

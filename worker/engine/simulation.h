@@ -66,6 +66,17 @@ struct BodyInit {
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // rad/s, world frame
 };
 
+// Wall-clock seconds Step() has spent in each of its parts since the Simulation was made (not
+// kept in checkpoints). For profiling a run: where its time goes at this size and thread count.
+struct StepTimes {
+  double integrate = 0;    // kicks, drift, clump rotation, placing clump members
+  double rebuild = 0;      // spatial sorts and neighbour-list builds (sphere and wall lists)
+  double pair_forces = 0;  // sphere-sphere contacts
+  double wall_forces = 0;  // sphere-wall contacts
+  double other = 0;        // the rest: clumps' load sums, statistics, the walls' schedule
+  double total() const { return integrate + rebuild + pair_forces + wall_forces + other; }
+};
+
 class Engine;  // implementation (hot arrays, neighbour lists)
 
 class Simulation {
@@ -113,6 +124,7 @@ class Simulation {
   int num_contacts() const;      // sphere-sphere contacts with overlap at the last step
   SimdLevel simd_level() const;  // the contact kernel's width in use (after Initialize)
   long neighbor_builds() const;
+  StepTimes step_times() const;
   Snapshot TakeSnapshot() const;
   const SimulationOptions& options() const;
   const MaterialTable& materials() const;

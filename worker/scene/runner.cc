@@ -533,6 +533,14 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     std::fprintf(options.progress,
                  "[run] done: %s at t=%.4f s, %ld steps, %d snapshots, %.1f s wall time\n",
                  reason.c_str(), t_end, summary.steps, summary.snapshots, summary.wall_time);
+    const StepTimes st = sim.step_times();
+    if (st.total() > 0)
+      std::fprintf(options.progress,
+                   "[run] step time (this process): integrate %.0f %%, neighbour rebuilds %.0f %%, "
+                   "sphere contacts %.0f %%, wall contacts %.0f %%, other %.0f %%\n",
+                   100 * st.integrate / st.total(), 100 * st.rebuild / st.total(),
+                   100 * st.pair_forces / st.total(), 100 * st.wall_forces / st.total(),
+                   100 * st.other / st.total());
   }
   return summary;
 }
