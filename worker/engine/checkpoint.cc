@@ -179,6 +179,7 @@ Status Engine::LoadCheckpoint(const std::string& path) {
     live() = backup;
     return Status::InvalidArgument(path + ": checkpoint is truncated or corrupt");
   }
+  IndexWallRows();
   for (long k = 0; k < m; ++k) c.q[k] = Eigen::Quaterniond(q[k][0], q[k][1], q[k][2], q[k][3]);
   dt = saved_dt;
   half_kick_pending = pending != 0;

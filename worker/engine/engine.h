@@ -130,6 +130,7 @@ class Engine {
   // writes the new one over these, reusing their memory (allocating and zeroing fresh lists,
   // page faults included, was 50 of the 225 ms of a 452k-sphere build).
   NeighborList spare_pairs, spare_wall_pairs;
+  std::vector<int> wall_rows;  // spheres with a non-empty wall_pairs row, ascending
   std::vector<Vec3> x_at_build;
   std::vector<double> build_r;  // radii in sphere order, scratch of Rebuild
   std::vector<Vec3> wall_offset_at_build;
@@ -171,6 +172,7 @@ class Engine {
   void UpdateWalls(double t);
   bool NeedsRebuild() const;
   void Rebuild();
+  void IndexWallRows();  // wall_rows from wall_pairs
   void BalanceThreads();
   // Re-orders bodies and spheres along a Morton curve (sphere_order.cc); the neighbour lists
   // are left for the next Rebuild to rebuild, histories kept.

@@ -138,8 +138,16 @@ void Engine::Rebuild() {
 
   wall_offset_at_build = wall_offset;
   ++builds;
+  IndexWallRows();
 
   BalanceThreads();
+}
+
+void Engine::IndexWallRows() {
+  wall_rows.clear();
+  const int n = static_cast<int>(wall_pairs.start.size()) - 1;
+  for (int i = 0; i < n; ++i)
+    if (wall_pairs.start[i + 1] > wall_pairs.start[i]) wall_rows.push_back(i);
 }
 
 void Engine::BalanceThreads() {
@@ -215,17 +223,32 @@ void Engine::WallForces() {
   if (wall_pairs.size() == 0) return;
   const bool want_stats = stats_requested;
   const bool tensile = opt.allow_tensile_normal;
-  const long n = static_cast<long>(s.size());
+  const long nr = static_cast<long>(wall_rows.size());
   const double h = dt;
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();
     std::vector<ContactAcc>& acc = stats_acc[tid];
     std::vector<MeshContactCandidate> cand;
+    // Over the spheres that have wall pairs (a few percent of them), their records asked for
+    // a few rows ahead: in a system bigger than the cache, the pair loop has evicted them and
+    // the scattered rows defeat the hardware prefetcher (100k spheres: a third dearer per
+    // sphere than 20k without this).
+    constexpr long kAhead = 4;
+    const int* rows = wall_rows.data();
 #pragma omp for schedule(static)
-    for (long i = 0; i < n; ++i) {
+    for (long q = 0; q < nr; ++q) {
+      if (q + kAhead < nr) {
+        const int a = rows[q + kAhead];
+        __builtin_prefetch(&s.p[a]);
+        __builtin_prefetch(&s.k[a]);
+        __builtin_prefetch(&s.load[a], 1);
+        __builtin_prefetch(reinterpret_cast<const char*>(&s.load[a] + 1) - 1, 1);
+        __builtin_prefetch(&s.mass[a]);
+        __builtin_prefetch(&wall_pairs.hist[wall_pairs.start[a]], 1);
+      }
+      const int i = rows[q];
       const int k0 = wall_pairs.start[i], k1 = wall_pairs.start[i + 1];
-      if (k0 == k1) continue;
       const Vec3 xi = s.p[i].x;
       const double ri = s.p[i].r;
       ContactGeometry g;
