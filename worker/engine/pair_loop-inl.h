@@ -20,8 +20,10 @@ namespace {
 // Touching list pairs gathered before they are computed: enough for the lanes to stay full,
 // few enough that the owners' data is still in L1 when pass 2 reads it.
 constexpr int kBlock = 64;
-// How many contacts ahead pass 2 prefetches, and list pairs ahead pass 1 does.
-constexpr int kPrefetch = 4 * kLanes;
+// How many list pairs ahead pass 1 asks for partner positions. (It asks for a touching
+// partner's velocities and load as it finds it: pass 2 used to, four groups of lanes ahead,
+// which left the first four groups of every block unprefetched; 100k spheres: pair loop
+// 13-16 % faster, 20k within noise.)
 constexpr int kPass1Ahead = 32;
 
 class PairLoop {
@@ -66,17 +68,6 @@ class PairLoop {
   [[gnu::always_inline]] int Lanes(const int* k, const int* i, int m) {
     int q = 0;
     for (; q + kLanes <= m; q += kLanes) {
-      // The partners' velocities and loads are the accesses that miss in a big system (the
-      // owners' stream in order, the positions were read by pass 1): ask for them ahead.
-      if (q + kPrefetch + kLanes <= m) {
-        for (int l = 0; l < kLanes; ++l) {
-          const int b = other_[k[q + kPrefetch + l]];
-          __builtin_prefetch(kin_ + b);
-          // A 48-byte SphereLoad may straddle two lines: ask for both.
-          __builtin_prefetch(main_ + b, 1);
-          __builtin_prefetch(reinterpret_cast<const char*>(main_ + b + 1) - 1, 1);
-        }
-      }
       // Not value-initialised: every lane of every member is set below (zeroing it cost a
       // 2 KB `rep stos` per group at 8 lanes).
 #pragma GCC diagnostic push
@@ -285,6 +276,8 @@ int ThreadPairForces(Engine& e, int tid) {
   const int* __restrict other = e.pairs.other.data();
   const int* __restrict start = e.pairs.start.data();
   const SpherePos* __restrict pos = e.s.p.data();
+  const SphereKin* kin = e.s.k.data();
+  const SphereLoad* load = e.s.load.data();
   ContactHistory* __restrict hist = e.pairs.hist.data();
   uint8_t* __restrict active = e.pairs.active.data();
   Vec3* rolling = e.with_rolling ? e.pairs.rolling.data() : nullptr;
@@ -306,9 +299,16 @@ int ThreadPairForces(Engine& e, int tid) {
       // The partner positions of rows a few owners on: in a system bigger than the cache they
       // come from memory (100k spheres: this load was 15 % of the loop, unprefetched).
       __builtin_prefetch(pos + other[std::min(k + kPass1Ahead, last_pair)]);
-      const SpherePos& pb = pos[other[k]];
+      const int b = other[k];
+      const SpherePos& pb = pos[b];
       const double rs = pa.r + pb.r;
       const int t = Norm2(pa.x - pb.x) < rs * rs;
+      // A touching partner's velocities and load are read in pass 2, a block later: ask for
+      // them now (a pair that does not touch asks for the owner's, already in cache).
+      const int want = t ? b : i;
+      __builtin_prefetch(kin + want);
+      __builtin_prefetch(load + want, 1);
+      __builtin_prefetch(reinterpret_cast<const char*>(load + want + 1) - 1, 1);
       tk[m] = k;
       ti[m] = i;
       m += t;
