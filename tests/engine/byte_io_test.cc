@@ -48,6 +48,28 @@ TEST(ByteIoTest, BytesAndFileGiveTheSameEncodingAndReadBack) {
   std::fclose(f);
 }
 
+TEST(ByteIoTest, FileReaderStartsWhereTheFileStands) {
+  // Reading from the middle of a file: its size limit is what is left after that point.
+  FILE* f = std::tmpfile();
+  ASSERT_NE(f, nullptr);
+  ByteWriter w(f);
+  w.Put<uint32_t>(0xABCD);
+  w.PutArray(std::vector<int16_t>{5, 6, 7}.data(), 3);
+  ASSERT_TRUE(w.ok());
+  std::fseek(f, 4, SEEK_SET);
+  ByteReader r(f);
+  std::vector<int16_t> got;
+  r.GetArray(got, 3);
+  EXPECT_TRUE(r.ok());
+  EXPECT_TRUE(r.at_end());
+  EXPECT_EQ(got, (std::vector<int16_t>{5, 6, 7}));
+  std::fseek(f, 4, SEEK_SET);
+  ByteReader past(f);
+  past.GetArray(got, 4);  // one element more than is left
+  EXPECT_FALSE(past.ok());
+  std::fclose(f);
+}
+
 TEST(ByteIoTest, CountsBeyondTheInputFailWithoutAllocating) {
   // A count of 2^60 elements in a 16-byte input: the read fails, the vector stays empty.
   ByteWriter w;

@@ -341,8 +341,8 @@ TEST(DeterminismTest, SpatialSortingChangesOnlyRounding) {
   EXPECT_EQ(a.sim->num_contacts(), b.sim->num_contacts());
 }
 
-// The step-time parts account for the time spent in Step (clock reads aside), each in its own
-// place: a clump pile with sorting and a small skin has rebuilds, contacts and wall contacts.
+// The step-time parts add up to the time spent in Step (clock reads and the loop aside) and
+// none is negative; Initialize's own force pass is not counted.
 TEST(StepTimesTest, PartsAddUpToTheTimeInStep) {
   Pile p = BuildPile(2, 6, 6, 6, true, false, 50);
   const StepTimes before = p.sim->step_times();

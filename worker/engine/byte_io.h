@@ -28,11 +28,16 @@ class ByteWriter {
     static_assert(std::is_trivially_copyable_v<T>);
     Write(&v, sizeof v);
   }
+  // n elements, no count.
+  template <class T>
+  void PutArray(const T* p, size_t n) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    Write(p, n * sizeof(T));
+  }
   template <class T>
   void PutVec(const std::vector<T>& v) {
-    static_assert(std::is_trivially_copyable_v<T>);
     Put<uint64_t>(v.size());
-    Write(v.data(), v.size() * sizeof(T));
+    PutArray(v.data(), v.size());
   }
   void PutString(std::string_view v) {
     Put<uint64_t>(v.size());
@@ -76,18 +81,24 @@ class ByteReader {
     static_assert(std::is_trivially_copyable_v<T>);
     Read(&v, sizeof v);
   }
-  // A vector; `expect` >= 0 requires that length.
+  // n elements, no count (PutArray's).
   template <class T>
-  void GetVec(std::vector<T>& v, long expect = -1) {
+  void GetArray(std::vector<T>& v, uint64_t n) {
     static_assert(std::is_trivially_copyable_v<T>);
-    uint64_t n = 0;
-    Get(n);
-    if (!ok_ || (expect >= 0 && n != static_cast<uint64_t>(expect)) || n > left_ / sizeof(T)) {
+    if (!ok_ || n > left_ / sizeof(T)) {
       ok_ = false;
       return;
     }
     v.resize(n);
     Read(v.data(), n * sizeof(T));
+  }
+  // A vector; `expect` >= 0 requires that length.
+  template <class T>
+  void GetVec(std::vector<T>& v, long expect = -1) {
+    uint64_t n = 0;
+    Get(n);
+    if (expect >= 0 && n != static_cast<uint64_t>(expect)) ok_ = false;
+    GetArray(v, n);
   }
   void GetString(std::string& v) {
     uint64_t n = 0;

@@ -6,7 +6,6 @@
 #include <cstring>
 #include <string>
 #include <tuple>
-#include <type_traits>
 #include <vector>
 
 #include "worker/engine/byte_io.h"
@@ -32,12 +31,23 @@ void PutList(ByteWriter& w, const NeighborList& l) {
   w.PutVec(l.rolling);
 }
 
-void GetList(ByteReader& r, NeighborList& l, long owners) {
+// Reads a list of `owners` rows whose partners are below `partners`; false if it is not one
+// (the loops index with it unchecked).
+bool GetList(ByteReader& r, NeighborList& l, long owners, long partners) {
   r.GetVec(l.start, owners + 1);
   r.GetVec(l.other);
   r.GetVec(l.hist, static_cast<long>(l.other.size()));
   r.GetVec(l.active, static_cast<long>(l.other.size()));
   r.GetVec(l.rolling);
+  if (!r.ok() || l.start.empty() || l.start[0] != 0 ||
+      static_cast<size_t>(l.start.back()) != l.other.size() ||
+      (!l.rolling.empty() && l.rolling.size() != l.other.size()))
+    return false;
+  for (size_t i = 1; i < l.start.size(); ++i)
+    if (l.start[i] < l.start[i - 1]) return false;
+  for (int j : l.other)
+    if (j < 0 || j >= partners) return false;
+  return true;
 }
 
 }  // namespace
@@ -169,11 +179,11 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   r.GetVec(x_at_build, n);
   r.GetVec(wall_offset_at_build, static_cast<long>(nw));
   r.GetVec(thread_begin);
-  GetList(r, pairs, n);
-  GetList(r, wall_pairs, n);
-  const bool ok = r.ok() && r.at_end() && saved_dt > 0 &&
-                  pairs.start.size() == static_cast<size_t>(n + 1) &&
-                  wall_pairs.start.size() == static_cast<size_t>(n + 1);
+  const bool lists_ok = GetList(r, pairs, n, n) &&
+                        GetList(r, wall_pairs, n, static_cast<long>(np));
+  bool ranges_ok = thread_begin.empty() || (thread_begin.front() == 0 && thread_begin.back() == n);
+  for (size_t t = 1; t < thread_begin.size(); ++t) ranges_ok &= thread_begin[t] >= thread_begin[t - 1];
+  const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0;
   std::fclose(f);
   if (!ok) {
     live() = backup;

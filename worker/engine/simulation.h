@@ -66,8 +66,9 @@ struct BodyInit {
   Eigen::Vector3d angular_velocity = Eigen::Vector3d::Zero();  // rad/s, world frame
 };
 
-// Wall-clock seconds Step() has spent in each of its parts since the Simulation was made (not
-// kept in checkpoints). For profiling a run: where its time goes at this size and thread count.
+// Wall-clock seconds Step() has spent in each of its parts since Initialize (not kept in
+// checkpoints). For profiling a run: where its time goes at this size and thread count. Read
+// it from the thread that steps.
 struct StepTimes {
   double integrate = 0;    // kicks, drift, clump rotation, placing clump members
   double rebuild = 0;      // spatial sorts and neighbour-list builds (sphere and wall lists)

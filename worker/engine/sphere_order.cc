@@ -185,6 +185,7 @@ void Engine::SortSpheres() {
     if (k >= 0) k = clump_new_of[k];
   for (BodyRef& ref : bodies) ref.index = ref.clump ? clump_new_of[ref.index] : new_of[ref.index];
   for (size_t k = 0; k < c.size(); ++k) c.first_sphere[k] = new_of[c.first_sphere[k]];
+  IndexWallRows();  // the rows moved (Step rebuilds next anyway)
   last_sort_step = step;
 }
 

@@ -1,7 +1,7 @@
 #include "worker/scenario/case_runner.h"
 
 #include <cmath>
-#include <cstring>
+#include <cstdio>
 #include <filesystem>
 #include <type_traits>
 
@@ -47,20 +47,25 @@ namespace {
 
 // The time series so far, as bytes (a resume point keeps it): CaseSample is plain data.
 static_assert(std::is_trivially_copyable_v<analysis::CaseSample>);
+// Layout: sample count, sample size, the samples.
 std::string EncodeSeries(const std::vector<analysis::CaseSample>& series) {
   ByteWriter w;
+  w.Put<uint64_t>(series.size());
   w.Put<uint64_t>(sizeof(analysis::CaseSample));
-  w.PutVec(series);
+  w.PutArray(series.data(), series.size());
   return w.bytes();
 }
 
 Status DecodeSeries(const std::string& bytes, std::vector<analysis::CaseSample>* series) {
   ByteReader r(bytes);
-  uint64_t size = 0;
+  uint64_t n = 0, size = 0;
+  r.Get(n);
   r.Get(size);
-  if (r.ok() && size == sizeof(analysis::CaseSample)) r.GetVec(*series);
+  std::vector<analysis::CaseSample> got;
+  if (r.ok() && size == sizeof(analysis::CaseSample)) r.GetArray(got, n);
   if (!r.ok() || size != sizeof(analysis::CaseSample) || !r.at_end())
     return Status::InvalidArgument("resume point: the case's time series is corrupt");
+  series->swap(got);
   return Status::Ok();
 }
 

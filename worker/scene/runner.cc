@@ -3,12 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <string_view>
-#include <type_traits>
 
 #include "worker/engine/byte_io.h"
 #include "worker/scene/json_reader.h"
