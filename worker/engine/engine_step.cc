@@ -78,25 +78,22 @@ inline Vec3 RotateT(const Eigen::Matrix3d& m, Vec3 v) {
 }  // namespace
 
 void Engine::Step() {
+  const double timed_before = times.total();
   const Clock::time_point t0 = Clock::now();
   KickDrift();
-  const Clock::time_point t1 = Clock::now();
-  times.integrate += Seconds(t1 - t0);
+  times.integrate += Seconds(Clock::now() - t0);
   time += dt;
   ++step;
   UpdateWalls(time);
-  double rebuild_s = 0;
   if (NeedsRebuild()) {
     const Clock::time_point r0 = Clock::now();
     if (opt.sort_every > 0 && step - last_sort_step >= opt.sort_every) SortSpheres();
     Rebuild();
-    rebuild_s = Seconds(Clock::now() - r0);
-    times.rebuild += rebuild_s;
+    times.rebuild += Seconds(Clock::now() - r0);
   }
-  const double forces_before = times.pair_forces + times.wall_forces;
   ComputeForces();  // adds its pair and wall parts
-  const double forces_s = times.pair_forces + times.wall_forces - forces_before;
-  times.other += Seconds(Clock::now() - t1) - rebuild_s - forces_s;
+  // What the parts above did not time.
+  times.other += Seconds(Clock::now() - t0) - (times.total() - timed_before);
   // The closing half kick of velocity Verlet is folded into the next step's opening one (one
   // pass over the spheres instead of two); Stats and snapshots add it when they report.
   half_kick_pending = true;
