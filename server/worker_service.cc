@@ -153,4 +153,26 @@ grpc::Status WorkerServiceImpl::Fail(grpc::ServerContext* ctx, const v1::FailReq
   return grpc::Status::OK;
 }
 
+grpc::Status WorkerServiceImpl::FinishedCases(grpc::ServerContext* ctx,
+                                              const v1::FinishedCasesRequest* req,
+                                              v1::FinishedCasesReply* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+  if (req->case_ids_size() > kMaxResumable)
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "case_ids has " + std::to_string(req->case_ids_size()) + " ids; at most " +
+                std::to_string(kMaxResumable)};
+  std::vector<int64_t> ids;
+  for (int k = 0; k < req->case_ids_size(); ++k) {
+    DEM_GRPC_ASSIGN(id, ParseId(req->case_ids(k), 'c', "case_ids[" + std::to_string(k) + "]"));
+    ids.push_back(id);
+  }
+  for (int64_t id : ids) {
+    Result<CaseRecord> c = b_->store->GetCase(id);
+    if (!c.ok() && c.status().code() == Status::Code::kNotFound) continue;
+    if (!c.ok()) return ToGrpcStatus(c.status());
+    if (IsFinal(c->state)) resp->add_case_ids(CaseId(id));
+  }
+  return grpc::Status::OK;
+}
+
 }  // namespace dem::server

@@ -25,6 +25,8 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
                         v1::CompleteReply* resp) override;
   grpc::Status Fail(grpc::ServerContext* ctx, const v1::FailRequest* req,
                     v1::FailReply* resp) override;
+  grpc::Status FinishedCases(grpc::ServerContext* ctx, const v1::FinishedCasesRequest* req,
+                             v1::FinishedCasesReply* resp) override;
 
  private:
   Backend* b_;

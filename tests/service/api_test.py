@@ -146,6 +146,10 @@ class BadRequestTest(ServiceCase):
             ("resumable_case_ids[1]", lambda: work.Lease(pb.ws.LeaseRequest(
                 worker_id="w", wait_s=0, resumable_case_ids=["c-1", "s-2"]))),
             ("case_id", lambda: work.Complete(pb.ws.CompleteRequest(case_id="c-x", lease_id="l"))),
+            ("case_ids[1]", lambda: work.FinishedCases(pb.ws.FinishedCasesRequest(
+                case_ids=["c-1", "c-1/../c-2"]))),
+            ("case_ids", lambda: work.FinishedCases(pb.ws.FinishedCasesRequest(
+                case_ids=["c-1"] * 1001))),
         ]
         for field, call in bad:
             with self.assertRaises(grpc.RpcError, msg=field) as cm:
@@ -177,6 +181,13 @@ class BadRequestTest(ServiceCase):
         lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1,
                                               resumable_case_ids=[later.case.id]))
         self.assertEqual(lease.case_id, ok.case.id)  # the preferred one is no longer queued
+        # Of a worker's case folders, only those of finished cases are reported (to delete):
+        # not running ones, not ids demd does not know.
+        dropped = jobs.SubmitCase(J.SubmitCaseRequest(spec=case_spec(pb, slope=30.0)))
+        jobs.Cancel(J.CancelRequest(id=dropped.case.id))
+        finished = work.FinishedCases(pb.ws.FinishedCasesRequest(
+            case_ids=["c-999", ok.case.id, dropped.case.id, later.case.id]))
+        self.assertEqual(list(finished.case_ids), [dropped.case.id])
         with self.assertRaises(grpc.RpcError) as cm:
             work.Complete(pb.ws.CompleteRequest(case_id=ok.case.id, lease_id="not-mine"))
         self.assertEqual(cm.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)

@@ -124,14 +124,14 @@ class Service:
         rc = self.demd.wait(timeout)
         return rc
 
-    def start_worker(self, name, token=None):
+    def start_worker(self, name, token=None, args=()):
         log = open(os.path.join(self.dir, "worker-%s.log" % name), "w")
         self.logs.append(log)
         env = dict(os.environ)
         if token:
             env["DEM_WORKER_TOKEN"] = token
         p = subprocess.Popen([WORKER, "serve", "--server", self.addr, "--threads", "1", "--id",
-                              name, "--work", os.path.join(self.dir, "work-" + name)],
+                              name, "--work", os.path.join(self.dir, "work-" + name)] + list(args),
                              stdout=log, stderr=subprocess.STDOUT, env=env)
         self.workers[name] = p
         return p

@@ -102,11 +102,12 @@ class WorkerCrashTest(ServiceCase):
     def test_killed_worker_case_is_leased_again_and_completes_once(self):
         s = self.make("wkill", demd_args=["--lease-seconds", "3"])
         s.start_demd()
-        a = s.start_worker("doomed")
+        a = s.start_worker("doomed", args=["--resume-every", "1"])
         cid = s.demctl_json("submit", "--slope", "45", "--stone", "30", "--preset",
                             "tiny")["id"]
-        wait_for(lambda: self.case(s, cid).get("progress", {}).get("percent", 0) > 5, 60,
-                 "the case to make progress")
+        folder = os.path.join(s.dir, "work-doomed", cid)
+        wait_for(lambda: os.path.exists(os.path.join(folder, "resume_state.bin")), 60,
+                 "a resume point")
         a.send_signal(signal.SIGKILL)
         a.wait()
         s.start_worker("rescuer")
@@ -119,6 +120,12 @@ class WorkerCrashTest(ServiceCase):
         self.assertIn("lease of worker doomed expired", s.log("demd-1"))
         self.assertEqual(len(s.demctl_json("list")["cases"]), 1)
         self.assertEqual(s.demctl("results", cid).returncode, 0)
+        # The killed worker comes back: its folder of the case finished elsewhere is removed.
+        self.assertTrue(os.path.isdir(folder))
+        s.start_worker("doomed")
+        wait_for(lambda: "is finished; removed its folder" in s.log("worker-doomed"), 30,
+                 "the stale folder to be removed")
+        self.assertFalse(os.path.exists(folder))
 
 
 class DemdCrashTest(ServiceCase):

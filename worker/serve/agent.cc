@@ -10,9 +10,11 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
+#include <optional>
 #include <random>
 #include <sstream>
 #include <thread>
+#include <vector>
 
 #include "dem/v1/worker_service.grpc.pb.h"
 #include "proto/client_credentials.h"
@@ -29,16 +31,22 @@ constexpr double kLeaseWaitS = 5;
 constexpr size_t kChunkBytes = 1 << 20;
 // Matches demd's limit on LeaseRequest.resumable_case_ids.
 constexpr size_t kMaxResumable = 1000;
+// How often the worker asks demd which of its resume points belong to finished cases.
+constexpr double kFinishedCheckS = 600;
 
-// The case folders ("c-N") under `work_dir` that hold a resume point, at most `max`.
-std::vector<std::string> ResumableCases(const std::string& work_dir, size_t max) {
+// The case folders ("c-N") under `work_dir`, at most `max`; with `resumable`, only those that
+// hold a resume point.
+std::vector<std::string> CaseFolders(const std::string& work_dir, size_t max, bool resumable) {
   std::vector<std::string> out;
   std::error_code ec;
   for (fs::directory_iterator it(work_dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
     if (name.rfind("c-", 0) != 0 || !it->is_directory(ec)) continue;
-    const Result<scene::ResumePointInfo> point = scene::ReadResumePoint(it->path().string());
-    if (point.ok() && point->exists) out.push_back(name);
+    if (resumable) {
+      const Result<scene::ResumePointInfo> point = scene::ReadResumePoint(it->path().string());
+      if (!point.ok() || !point->exists) continue;
+    }
+    out.push_back(name);
     if (out.size() >= max) break;
   }
   return out;
@@ -79,6 +87,7 @@ class Agent {
   // Repeats `call` while demd is unreachable, for at most `patience_s` once stopping.
   grpc::Status WithRetry(const std::function<grpc::Status()>& call, const char* what);
   void RunLeased(const v1::LeaseResponse& lease);
+  void DropFinished(const std::vector<std::string>& held);
   void Heartbeat(const v1::LeaseResponse& lease);
   grpc::Status Upload(const v1::LeaseResponse& lease, const fs::path& dir);
 
@@ -328,6 +337,40 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   if (!handed_back || o_.resume_every_s <= 0) fs::remove_all(dir, ec);
 }
 
+// A case folder left by a crash or a hand-back whose case then finished elsewhere (another
+// worker ran it, or it was cancelled) would never be carried on and can hold hundreds of MB
+// (resume point, snapshots): delete it. An older demd without FinishedCases answers
+// UNIMPLEMENTED: keep everything.
+void Agent::DropFinished(const std::vector<std::string>& held) {
+  if (held.empty()) return;
+  grpc::ClientContext ctx;
+  Context(&ctx, 30);
+  v1::FinishedCasesRequest req;
+  for (const std::string& c : held) req.add_case_ids(c);
+  v1::FinishedCasesReply reply;
+  const grpc::Status s = stub_->FinishedCases(&ctx, req, &reply);
+  if (!s.ok()) {
+    if (s.error_code() != grpc::StatusCode::UNIMPLEMENTED)
+      spdlog::warn("could not ask demd which resume points are finished: {}", s.error_message());
+    return;
+  }
+  for (const std::string& c : reply.case_ids()) {
+    if (c.rfind("c-", 0) != 0 || c.find('/') != std::string::npos) continue;
+    const fs::path dir = fs::path(o_.work_dir) / c;
+    std::error_code ec;
+    uintmax_t bytes = 0;
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+      if (it->is_regular_file(ec)) bytes += it->file_size(ec);
+    fs::remove_all(dir, ec);
+    if (ec)
+      spdlog::warn("case {} is finished; could not remove its folder {}: {}", c, dir.string(),
+                   ec.message());
+    else
+      spdlog::info("case {} is finished; removed its folder {} ({:.1f} MB)", c, dir.string(),
+                   bytes / 1e6);
+  }
+}
+
 int Agent::Run() {
   id_ = o_.worker_id;
   if (id_.empty()) {
@@ -355,7 +398,13 @@ int Agent::Run() {
   int done = 0;
   double backoff = 0.5;
   bool warned = false;
+  std::optional<Clock::time_point> checked;  // last FinishedCases call
   while (!Stopping() && (o_.max_cases == 0 || done < o_.max_cases)) {
+    if (!checked ||
+        Clock::now() - *checked > std::chrono::duration<double>(kFinishedCheckS)) {
+      checked = Clock::now();
+      DropFinished(CaseFolders(o_.work_dir, kMaxResumable, /*resumable=*/false));
+    }
     grpc::ClientContext ctx;
     Context(&ctx, kLeaseWaitS + 10);
     v1::LeaseRequest req;
@@ -363,7 +412,7 @@ int Agent::Run() {
     req.set_wait_s(kLeaseWaitS);
     // Cases this worker can carry on from a resume point go first (demd picks the oldest
     // queued one of them).
-    for (const std::string& c : ResumableCases(o_.work_dir, kMaxResumable))
+    for (const std::string& c : CaseFolders(o_.work_dir, kMaxResumable, /*resumable=*/true))
       req.add_resumable_case_ids(c);
     v1::LeaseResponse lease;
     const grpc::Status s = stub_->Lease(&ctx, req, &lease);

@@ -5,6 +5,10 @@
 //
 // Stop (SIGTERM): a running case is stopped and handed back (Fail, not permanent) so that
 // another worker takes it; then the loop returns.
+//
+// Case folders left by a crash or a hand-back stay for that case to carry on from. At start and
+// every 10 minutes between cases the worker asks demd (FinishedCases) which of them belong to
+// cases that finished meanwhile (run by another worker, or cancelled) and deletes those.
 #ifndef DEMSVC_WORKER_SERVE_AGENT_H_
 #define DEMSVC_WORKER_SERVE_AGENT_H_
 
