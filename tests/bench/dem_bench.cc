@@ -5,7 +5,10 @@
 // and prints as its last line `sphere-steps/s: X`.
 #include <omp.h>
 
+#include <cctype>
+#include <cerrno>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -39,10 +42,13 @@ int Usage(const char* why) {
 }
 
 // A whole decimal number >= `min`.
+// Digits only (no sign, no spaces), no overflow, at least `min`.
 bool ParseLong(const char* s, long min, long* out) {
+  if (!std::isdigit(static_cast<unsigned char>(s[0]))) return false;
+  errno = 0;
   char* end = nullptr;
   const long v = std::strtol(s, &end, 10);
-  if (!end || end == s || *end || v < min) return false;
+  if (errno == ERANGE || end == s || *end || v < min) return false;
   *out = v;
   return true;
 }
@@ -76,9 +82,12 @@ int main(int argc, char** argv) {
     } else if (a == "--settle-steps") {
       if (!value(&settle)) return Usage("--settle-steps needs a positive integer");
     } else if (a == "--skin") {
-      if (k + 1 >= argc || !(std::strtod(argv[k + 1], nullptr) > 0))
+      char* end = nullptr;
+      const double v = k + 1 < argc ? std::strtod(argv[k + 1], &end) : 0;
+      if (k + 1 >= argc || end == argv[k + 1] || *end || !(v > 0) || !std::isfinite(v))
         return Usage("--skin needs a length > 0 in metres");
-      o.skin = std::strtod(argv[++k], nullptr);
+      o.skin = v;
+      ++k;
     } else if (a == "--sort-every") {
       long v = 0;
       if (!value(&v, 0))
