@@ -166,11 +166,12 @@ grpc::Status WorkerServiceImpl::FinishedCases(grpc::ServerContext* ctx,
     DEM_GRPC_ASSIGN(id, ParseId(req->case_ids(k), 'c', "case_ids[" + std::to_string(k) + "]"));
     ids.push_back(id);
   }
-  for (int64_t id : ids) {
-    Result<CaseRecord> c = b_->store->GetCase(id);
+  for (size_t k = 0; k < ids.size(); ++k) {
+    Result<CaseRecord> c = b_->store->GetCase(ids[k]);
     if (!c.ok() && c.status().code() == Status::Code::kNotFound) continue;
     if (!c.ok()) return ToGrpcStatus(c.status());
-    if (IsFinal(c->state)) resp->add_case_ids(CaseId(id));
+    // Echoed as sent, so that the worker deletes only what it asked about.
+    if (IsFinal(c->state)) resp->add_case_ids(req->case_ids(static_cast<int>(k)));
   }
   return grpc::Status::OK;
 }

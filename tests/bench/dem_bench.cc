@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cerrno>
 #include <chrono>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -41,14 +42,13 @@ int Usage(const char* why) {
   return 2;
 }
 
-// A whole decimal number >= `min`.
-// Digits only (no sign, no spaces), no overflow, at least `min`.
+// A whole decimal number in [min, INT_MAX]: digits only (no sign, no spaces).
 bool ParseLong(const char* s, long min, long* out) {
   if (!std::isdigit(static_cast<unsigned char>(s[0]))) return false;
   errno = 0;
   char* end = nullptr;
   const long v = std::strtol(s, &end, 10);
-  if (errno == ERANGE || end == s || *end || v < min) return false;
+  if (errno == ERANGE || *end || v < min || v > INT_MAX) return false;
   *out = v;
   return true;
 }
@@ -83,8 +83,10 @@ int main(int argc, char** argv) {
       if (!value(&settle)) return Usage("--settle-steps needs a positive integer");
     } else if (a == "--skin") {
       char* end = nullptr;
-      const double v = k + 1 < argc ? std::strtod(argv[k + 1], &end) : 0;
-      if (k + 1 >= argc || end == argv[k + 1] || *end || !(v > 0) || !std::isfinite(v))
+      const char* t = k + 1 < argc ? argv[k + 1] : "";
+      const double v = std::strtod(t, &end);
+      if (!(std::isdigit(static_cast<unsigned char>(t[0])) || t[0] == '.') || *end ||
+          !(v > 0) || !std::isfinite(v))
         return Usage("--skin needs a length > 0 in metres");
       o.skin = v;
       ++k;

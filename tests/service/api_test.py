@@ -185,9 +185,11 @@ class BadRequestTest(ServiceCase):
         # not running ones, not ids demd does not know.
         dropped = jobs.SubmitCase(J.SubmitCaseRequest(spec=case_spec(pb, slope=30.0)))
         jobs.Cancel(J.CancelRequest(id=dropped.case.id))
+        # Ids come back exactly as sent.
+        padded = dropped.case.id.replace("-", "-0")
         finished = work.FinishedCases(pb.ws.FinishedCasesRequest(
-            case_ids=["c-999", ok.case.id, dropped.case.id, later.case.id]))
-        self.assertEqual(list(finished.case_ids), [dropped.case.id])
+            case_ids=["c-999", ok.case.id, dropped.case.id, later.case.id, padded]))
+        self.assertEqual(list(finished.case_ids), [dropped.case.id, padded])
         with self.assertRaises(grpc.RpcError) as cm:
             work.Complete(pb.ws.CompleteRequest(case_id=ok.case.id, lease_id="not-mine"))
         self.assertEqual(cm.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)

@@ -120,12 +120,19 @@ class WorkerCrashTest(ServiceCase):
         self.assertIn("lease of worker doomed expired", s.log("demd-1"))
         self.assertEqual(len(s.demctl_json("list")["cases"]), 1)
         self.assertEqual(s.demctl("results", cid).returncode, 0)
-        # The killed worker comes back: its folder of the case finished elsewhere is removed.
+        # The killed worker comes back: its folder of the case finished elsewhere is removed;
+        # one of a case demd does not know and one whose name is not a case id are kept.
         self.assertTrue(os.path.isdir(folder))
+        keep = [os.path.join(s.dir, "work-doomed", n) for n in ["c-999", cid.replace("-", "-0")]]
+        for k in keep:
+            os.makedirs(k)
         s.start_worker("doomed")
         wait_for(lambda: "is finished; removed its folder" in s.log("worker-doomed"), 30,
                  "the stale folder to be removed")
         self.assertFalse(os.path.exists(folder))
+        for k in keep:
+            self.assertTrue(os.path.isdir(k), k)
+        self.assertNotIn("could not ask demd", s.log("worker-doomed"))
 
 
 class DemdCrashTest(ServiceCase):

@@ -10,8 +10,8 @@
 #include <filesystem>
 #include <fstream>
 #include <mutex>
-#include <optional>
 #include <random>
+#include <set>
 #include <sstream>
 #include <thread>
 #include <vector>
@@ -32,7 +32,17 @@ constexpr size_t kChunkBytes = 1 << 20;
 // Matches demd's limit on LeaseRequest.resumable_case_ids.
 constexpr size_t kMaxResumable = 1000;
 // How often the worker asks demd which of its resume points belong to finished cases.
-constexpr double kFinishedCheckS = 600;
+constexpr int kFinishedCheckS = 600;
+constexpr int kFinishedRetryS = 60;  // after demd did not answer
+
+// "c-N", N a positive decimal without sign or leading zeros: the form demd gives case ids.
+bool CanonicalCaseId(const std::string& name) {
+  if (name.size() < 3 || name.size() > 20 || name.rfind("c-", 0) != 0 || name[2] == '0')
+    return false;
+  for (size_t k = 2; k < name.size(); ++k)
+    if (name[k] < '0' || name[k] > '9') return false;
+  return true;
+}
 
 // The case folders ("c-N") under `work_dir`, at most `max`; with `resumable`, only those that
 // hold a resume point.
@@ -41,7 +51,7 @@ std::vector<std::string> CaseFolders(const std::string& work_dir, size_t max, bo
   std::error_code ec;
   for (fs::directory_iterator it(work_dir, ec), end; !ec && it != end; it.increment(ec)) {
     const std::string name = it->path().filename().string();
-    if (name.rfind("c-", 0) != 0 || !it->is_directory(ec)) continue;
+    if (!CanonicalCaseId(name) || !it->is_directory(ec)) continue;
     if (resumable) {
       const Result<scene::ResumePointInfo> point = scene::ReadResumePoint(it->path().string());
       if (!point.ok() || !point->exists) continue;
@@ -87,7 +97,7 @@ class Agent {
   // Repeats `call` while demd is unreachable, for at most `patience_s` once stopping.
   grpc::Status WithRetry(const std::function<grpc::Status()>& call, const char* what);
   void RunLeased(const v1::LeaseResponse& lease);
-  void DropFinished(const std::vector<std::string>& held);
+  bool DropFinished(const std::vector<std::string>& held);  // false: ask again soon
   void Heartbeat(const v1::LeaseResponse& lease);
   grpc::Status Upload(const v1::LeaseResponse& lease, const fs::path& dir);
 
@@ -341,34 +351,41 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
 // worker ran it, or it was cancelled) would never be carried on and can hold hundreds of MB
 // (resume point, snapshots): delete it. An older demd without FinishedCases answers
 // UNIMPLEMENTED: keep everything.
-void Agent::DropFinished(const std::vector<std::string>& held) {
-  if (held.empty()) return;
+bool Agent::DropFinished(const std::vector<std::string>& held) {
+  if (held.empty()) return true;
   grpc::ClientContext ctx;
   Context(&ctx, 30);
   v1::FinishedCasesRequest req;
   for (const std::string& c : held) req.add_case_ids(c);
   v1::FinishedCasesReply reply;
   const grpc::Status s = stub_->FinishedCases(&ctx, req, &reply);
+  if (s.error_code() == grpc::StatusCode::UNIMPLEMENTED) return true;
   if (!s.ok()) {
-    if (s.error_code() != grpc::StatusCode::UNIMPLEMENTED)
-      spdlog::warn("could not ask demd which resume points are finished: {}", s.error_message());
-    return;
+    spdlog::warn("could not ask demd which case folders are finished: {}", s.error_message());
+    return false;
   }
+  // Only folders this worker asked about: never a name the reply made up.
+  const std::set<std::string> asked(held.begin(), held.end());
   for (const std::string& c : reply.case_ids()) {
-    if (c.rfind("c-", 0) != 0 || c.find('/') != std::string::npos) continue;
+    if (asked.count(c) == 0) continue;
     const fs::path dir = fs::path(o_.work_dir) / c;
     std::error_code ec;
     uintmax_t bytes = 0;
-    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
-      if (it->is_regular_file(ec)) bytes += it->file_size(ec);
-    fs::remove_all(dir, ec);
+    for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec)) {
+      std::error_code size_ec;
+      const uintmax_t size = it->is_regular_file(size_ec) ? it->file_size(size_ec) : 0;
+      if (!size_ec) bytes += size;
+    }
+    ec.clear();
+    const uintmax_t removed = fs::remove_all(dir, ec);
     if (ec)
       spdlog::warn("case {} is finished; could not remove its folder {}: {}", c, dir.string(),
                    ec.message());
-    else
+    else if (removed > 0)
       spdlog::info("case {} is finished; removed its folder {} ({:.1f} MB)", c, dir.string(),
                    bytes / 1e6);
   }
+  return true;
 }
 
 int Agent::Run() {
@@ -398,12 +415,11 @@ int Agent::Run() {
   int done = 0;
   double backoff = 0.5;
   bool warned = false;
-  std::optional<Clock::time_point> checked;  // last FinishedCases call
+  Clock::time_point next_check = Clock::now();  // of the folders of finished cases
   while (!Stopping() && (o_.max_cases == 0 || done < o_.max_cases)) {
-    if (!checked ||
-        Clock::now() - *checked > std::chrono::duration<double>(kFinishedCheckS)) {
-      checked = Clock::now();
-      DropFinished(CaseFolders(o_.work_dir, kMaxResumable, /*resumable=*/false));
+    if (Clock::now() >= next_check) {
+      const bool asked = DropFinished(CaseFolders(o_.work_dir, kMaxResumable, /*resumable=*/false));
+      next_check = Clock::now() + std::chrono::seconds(asked ? kFinishedCheckS : kFinishedRetryS);
     }
     grpc::ClientContext ctx;
     Context(&ctx, kLeaseWaitS + 10);
