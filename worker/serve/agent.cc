@@ -31,7 +31,7 @@ constexpr double kLeaseWaitS = 5;
 constexpr size_t kChunkBytes = 1 << 20;
 // Matches demd's limit on LeaseRequest.resumable_case_ids.
 constexpr size_t kMaxResumable = 1000;
-// How often the worker asks demd which of its resume points belong to finished cases.
+// How often the worker asks demd which of its case folders belong to finished cases.
 constexpr int kFinishedCheckS = 600;
 constexpr int kFinishedRetryS = 60;  // after demd did not answer
 
