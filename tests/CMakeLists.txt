@@ -4,6 +4,8 @@ include(GoogleTest)
 file(GLOB ENGINE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*_test.cc)
 add_executable(engine_tests ${ENGINE_TEST_SOURCES})
 target_link_libraries(engine_tests PRIVATE dem_engine GTest::gtest_main)
+# GCC 12 at -O3 warns falsely about std::string copies (as for server_tests below).
+target_compile_options(engine_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
 file(GLOB SCENE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*_test.cc)

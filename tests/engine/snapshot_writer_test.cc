@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -17,11 +18,34 @@
 namespace dem {
 namespace {
 
+// Every path TempPath hands out, removed (with anything under it) once all tests have run, so
+// repeated runs leave nothing behind in the temporary folder. The names carry the process id, so
+// they would otherwise pile up, one set per run.
+class TempFiles : public ::testing::Environment {
+ public:
+  static std::vector<std::string>& Paths() {
+    static std::vector<std::string> paths;
+    return paths;
+  }
+  void TearDown() override {
+    for (const std::string& path : Paths()) {
+      std::error_code ec;
+      std::filesystem::remove_all(path, ec);
+      std::filesystem::remove_all(path + ".tmp", ec);
+    }
+  }
+};
+[[maybe_unused]] ::testing::Environment* const kTempFiles =
+    ::testing::AddGlobalTestEnvironment(new TempFiles);
+
 std::string TempPath(const std::string& name) {
   std::string dir = ::testing::TempDir();
   if (!dir.empty() && dir.back() != '/') dir += '/';
   const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
-  return dir + "snapshot_writer_" + std::to_string(::getpid()) + "_" + info->name() + "_" + name;
+  std::string path =
+      dir + "snapshot_writer_" + std::to_string(::getpid()) + "_" + info->name() + "_" + name;
+  TempFiles::Paths().push_back(path);
+  return path;
 }
 
 bool Exists(const std::string& path) {
