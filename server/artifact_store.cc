@@ -1,6 +1,7 @@
 #include "server/artifact_store.h"
 
 #include <fcntl.h>
+#include <sys/stat.h>
 #include <openssl/evp.h>
 #include <unistd.h>
 
@@ -36,10 +37,9 @@ Status ValidateArtifactName(const std::string& name) {
 }
 
 ArtifactWriter::~ArtifactWriter() {
-  if (f_ != nullptr) {
-    std::fclose(f_);
-    std::remove(tmp_path_.c_str());
-  }
+  const bool written = f_ != nullptr || sealed_;  // a temporary file is left
+  if (f_ != nullptr) std::fclose(f_);
+  if (written) std::remove(tmp_path_.c_str());
 }
 
 Status ArtifactWriter::Append(const std::string& data) {
@@ -50,21 +50,13 @@ Status ArtifactWriter::Append(const std::string& data) {
   return Status::Ok();
 }
 
-Result<ArtifactRecord> ArtifactWriter::Finish() {
+Result<ArtifactRecord> ArtifactWriter::Seal() {
   if (std::fflush(f_) != 0 || fsync(fileno(f_)) != 0) {
     return Status::IoError(tmp_path_ + ": flush failed: " + std::strerror(errno));
   }
   std::fclose(f_);
   f_ = nullptr;
-  std::error_code ec;
-  fs::rename(tmp_path_, final_path_, ec);
-  if (ec) return Status::IoError(final_path_ + ": rename failed: " + ec.message());
-  // The rename is durable once the directory is synced.
-  const int dir = open(fs::path(final_path_).parent_path().c_str(), O_RDONLY | O_DIRECTORY);
-  if (dir >= 0) {
-    fsync(dir);
-    close(dir);
-  }
+  sealed_ = true;
   unsigned char digest[EVP_MAX_MD_SIZE];
   unsigned int n = 0;
   EVP_DigestFinal_ex(sha_->ctx, digest, &n);
@@ -75,6 +67,20 @@ Result<ArtifactRecord> ArtifactWriter::Finish() {
     hex += buf;
   }
   return ArtifactRecord{name_, size_, hex};
+}
+
+Status ArtifactWriter::Place() {
+  std::error_code ec;
+  fs::rename(tmp_path_, final_path_, ec);
+  if (ec) return Status::IoError(final_path_ + ": rename failed: " + ec.message());
+  sealed_ = false;  // nothing left to remove
+  // The rename is durable once the directory is synced.
+  const int dir = open(fs::path(final_path_).parent_path().c_str(), O_RDONLY | O_DIRECTORY);
+  if (dir >= 0) {
+    fsync(dir);
+    close(dir);
+  }
+  return Status::Ok();
 }
 
 Result<std::unique_ptr<ArtifactWriter>> ArtifactStore::Create(int64_t case_id,
@@ -97,13 +103,43 @@ Result<std::unique_ptr<ArtifactWriter>> ArtifactStore::Create(int64_t case_id,
   return w;
 }
 
-Result<std::string> ArtifactStore::Path(int64_t case_id, const std::string& name) const {
-  DEM_RETURN_IF_ERROR(ValidateArtifactName(name));
-  const std::string p = root_ + "/c-" + std::to_string(case_id) + "/" + name;
-  if (!fs::is_regular_file(p))
-    return Status::NotFound("case c-" + std::to_string(case_id) + " has no artifact \"" + name +
-                            "\"");
-  return p;
+Result<FILE*> ArtifactStore::Open(int64_t case_id, const ArtifactRecord& record) const {
+  DEM_RETURN_IF_ERROR(ValidateArtifactName(record.name));
+  const std::string folder = root_ + "/c-" + std::to_string(case_id);
+  auto missing = [&] {
+    return Status::NotFound("case c-" + std::to_string(case_id) + " has no artifact \"" +
+                            record.name + "\"");
+  };
+  // No component of the name may be a symlink (one planted in the case folder could point
+  // anywhere on the host); the last is opened with O_NOFOLLOW, the folders checked here.
+  fs::path p = folder;
+  const fs::path rel(record.name);
+  for (auto it = rel.begin(); it != rel.end(); ++it) {
+    p /= *it;
+    std::error_code ec;
+    const fs::file_status st = fs::symlink_status(p, ec);
+    if (ec || fs::is_symlink(st)) return missing();
+  }
+  const int fd = open(p.c_str(), O_RDONLY | O_NOFOLLOW | O_CLOEXEC);
+  if (fd < 0) return missing();
+  struct stat st;
+  if (fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
+    close(fd);
+    return missing();
+  }
+  if (st.st_size != record.size_bytes) {
+    close(fd);
+    return Status::IoError("artifact \"" + record.name + "\" of case c-" +
+                           std::to_string(case_id) + " is " + std::to_string(st.st_size) +
+                           " bytes on disk but was recorded as " +
+                           std::to_string(record.size_bytes) + "; not served");
+  }
+  FILE* f = fdopen(fd, "rb");
+  if (f == nullptr) {
+    close(fd);
+    return Status::IoError(p.string() + ": cannot open: " + std::strerror(errno));
+  }
+  return f;
 }
 
 }  // namespace dem::server

@@ -57,6 +57,11 @@ Result<TokenTable> TokenTable::Parse(const std::string& text, const std::string&
                                      "\"; allowed client, worker, admin");
     }
   }
+  // An empty table lets every call through, so a file that names none (empty, comments only:
+  // a deployment mistake) must stop demd rather than open it.
+  if (t.entries_.empty())
+    return Status::InvalidArgument(source + ": holds no tokens; give at least one role:token "
+                                   "line (or leave tokens out to serve without them)");
   return t;
 }
 

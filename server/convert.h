@@ -6,6 +6,7 @@
 #include <grpcpp/support/status.h>
 
 #include <string>
+#include <string_view>
 
 #include "dem/v1/job.pb.h"
 #include "server/job_store.h"
@@ -31,6 +32,11 @@ grpc::Status ToGrpcStatus(const Status& s);
 Result<int64_t> ParseId(const std::string& text, char prefix, const std::string& field);
 std::string CaseId(int64_t id);   // "c-17"
 std::string SweepId(int64_t id);  // "s-3"
+
+// `s` as valid UTF-8 (what a proto string must hold): each byte that does not begin a
+// well-formed sequence becomes U+FFFD. Cut to at most `max_bytes` at a character boundary.
+// A reason cut inside a character made every listing that held its case fail to serialize.
+std::string Utf8Clean(std::string_view s, size_t max_bytes = std::string::npos);
 
 v1::Case ToProto(const CaseRecord& c);
 v1::Sweep ToProto(const SweepRecord& s);

@@ -3,7 +3,8 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
-#include <fstream>
+#include <cstdio>
+#include <memory>
 
 #include "server/convert.h"
 #include "server/validate.h"
@@ -309,23 +310,27 @@ grpc::Status JobServiceImpl::DownloadArtifact(grpc::ServerContext* ctx,
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
   DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetCase(id).status()));
-  DEM_GRPC_ASSIGN(path, b_->artifacts->Path(id, req->name()));
-  std::ifstream in(path, std::ios::binary);
-  in.seekg(0, std::ios::end);
-  const int64_t total = in.tellg();
-  in.seekg(0);
+  // Only what a worker's upload recorded, never a leftover or planted file of the folder.
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateArtifactName(req->name())));
+  DEM_GRPC_ASSIGN(record, b_->store->GetArtifact(id, req->name()));
+  DEM_GRPC_ASSIGN(file, b_->artifacts->Open(id, record));
+  std::unique_ptr<FILE, int (*)(FILE*)> in(file, &std::fclose);
+  const int64_t total = record.size_bytes;
   std::string buf(1 << 20, '\0');
   int64_t offset = 0;
   do {
-    in.read(buf.data(), static_cast<std::streamsize>(buf.size()));
-    const std::streamsize n = in.gcount();
+    const size_t n = std::fread(buf.data(), 1, buf.size(), in.get());
+    if (n == 0 && offset < total)
+      return {grpc::StatusCode::DATA_LOSS, "artifact \"" + record.name + "\" could be read to " +
+                                               std::to_string(offset) + " of " +
+                                               std::to_string(total) + " bytes only"};
     v1::ArtifactChunk chunk;
-    chunk.set_data(buf.data(), static_cast<size_t>(n));
+    chunk.set_data(buf.data(), n);
     chunk.set_offset(offset);
     chunk.set_total_bytes(total);
-    offset += n;
+    offset += static_cast<int64_t>(n);
     if (!writer->Write(chunk)) return {grpc::StatusCode::CANCELLED, "client went away"};
-  } while (in && offset < total);
+  } while (offset < total);
   return grpc::Status::OK;
 }
 

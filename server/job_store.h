@@ -9,6 +9,7 @@
 #define DEMSVC_SERVER_JOB_STORE_H_
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -109,9 +110,16 @@ class JobStore {
                                      int64_t now, int64_t duration_ms) = 0;
   // FailedPrecondition "lease lost" unless `lease_id` holds the case.
   virtual Status CheckLease(int64_t case_id, const std::string& lease_id) = 0;
+  // Records an artifact if `lease_id` still holds the case, running `place` (which puts the
+  // file under its name) inside the same transaction and lock: no lease can change between
+  // the check and the file's arrival, so a stale uploader never replaces the holder's file.
+  // A failing `place` records nothing.
   virtual Status PutArtifact(int64_t case_id, const std::string& lease_id,
-                             const ArtifactRecord& a) = 0;
+                             const ArtifactRecord& a,
+                             const std::function<Status()>& place) = 0;
   virtual Result<std::vector<ArtifactRecord>> ListArtifacts(int64_t case_id) = 0;
+  // The record of one artifact; NotFound naming it when none was recorded.
+  virtual Result<ArtifactRecord> GetArtifact(int64_t case_id, const std::string& name) = 0;
   // Stores the result and marks the case succeeded, if the lease still holds it.
   virtual Status Complete(int64_t case_id, const std::string& lease_id, const std::string& result,
                           int64_t now) = 0;

@@ -164,7 +164,9 @@ int main(int argc, char** argv) {
   if (ec) return Die(flags.data + ": cannot create: " + ec.message(), 2);
   // One demd per data directory: a second one would hand out the same leases.
   const std::string lock_path = (fs::path(flags.data) / "demd.lock").string();
-  const int lock_fd = open(lock_path.c_str(), O_RDWR | O_CREAT, 0644);
+  // Close-on-exec: local workers must not inherit the lock, or a demd restarted right after
+  // a SIGKILL finds it held by workers still handing back their cases.
+  const int lock_fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (lock_fd < 0 || flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
     return Die(flags.data + " is in use by another demd (" + lock_path + " is locked)", 2);
 
@@ -180,7 +182,7 @@ int main(int argc, char** argv) {
       if (c == ',') c = '\n';
     token_source = "DEMD_TOKENS";
   }
-  if (!token_text.empty()) {
+  if (!token_source.empty()) {
     dem::Result<TokenTable> parsed = TokenTable::Parse(token_text, token_source);
     if (!parsed.ok()) return Die(parsed.status().message(), 2);
     tokens = *parsed;

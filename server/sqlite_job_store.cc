@@ -485,7 +485,8 @@ Status SqliteJobStore::CheckLease(int64_t case_id, const std::string& lease_id) 
 }
 
 Status SqliteJobStore::PutArtifact(int64_t case_id, const std::string& lease_id,
-                                   const ArtifactRecord& a) {
+                                   const ArtifactRecord& a,
+                                   const std::function<Status()>& place) {
   std::lock_guard<std::mutex> lock(mu_);
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
@@ -500,7 +501,19 @@ Status SqliteJobStore::PutArtifact(int64_t case_id, const std::string& lease_id,
          "INSERT OR REPLACE INTO artifacts (case_id, name, size_bytes, sha256) VALUES (?, ?, ?, ?)");
   u.Int(1, case_id).Text(2, a.name).Int(3, a.size_bytes).Text(4, a.sha256);
   DEM_RETURN_IF_ERROR(u.Run());
+  if (place) DEM_RETURN_IF_ERROR(place());
   return txn.Commit();
+}
+
+Result<ArtifactRecord> SqliteJobStore::GetArtifact(int64_t case_id, const std::string& name) {
+  std::lock_guard<std::mutex> lock(mu_);
+  Stmt q(db_, "SELECT name, size_bytes, sha256 FROM artifacts WHERE case_id = ? AND name = ?");
+  q.Int(1, case_id).Text(2, name);
+  Status st;
+  if (q.Next(&st)) return ArtifactRecord{q.ColText(0), q.ColInt(1), q.ColText(2)};
+  DEM_RETURN_IF_ERROR(st);
+  return Status::NotFound("case c-" + std::to_string(case_id) + " has no artifact \"" + name +
+                          "\"");
 }
 
 Result<std::vector<ArtifactRecord>> SqliteJobStore::ListArtifacts(int64_t case_id) {

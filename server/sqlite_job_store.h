@@ -41,9 +41,10 @@ class SqliteJobStore final : public JobStore {
                              const std::string& progress, bool keep_in_history, int64_t now,
                              int64_t duration_ms) override;
   Status CheckLease(int64_t case_id, const std::string& lease_id) override;
-  Status PutArtifact(int64_t case_id, const std::string& lease_id,
-                     const ArtifactRecord& a) override;
+  Status PutArtifact(int64_t case_id, const std::string& lease_id, const ArtifactRecord& a,
+                     const std::function<Status()>& place) override;
   Result<std::vector<ArtifactRecord>> ListArtifacts(int64_t case_id) override;
+  Result<ArtifactRecord> GetArtifact(int64_t case_id, const std::string& name) override;
   Status Complete(int64_t case_id, const std::string& lease_id, const std::string& result,
                   int64_t now) override;
   Result<std::string> GetResult(int64_t case_id) override;

@@ -108,17 +108,38 @@ grpc::Status WorkerServiceImpl::UploadArtifact(grpc::ServerContext* ctx,
     return {grpc::StatusCode::INVALID_ARGUMENT, "an upload needs at least one chunk"};
   DEM_GRPC_ASSIGN(id, ParseId(chunk.case_id(), 'c', "case_id"));
   const std::string lease = chunk.lease_id();
+  const bool has_total = chunk.has_total_bytes();  // unset: an older worker, not checked
+  const int64_t total = chunk.total_bytes();
+  const std::string sha256 = chunk.sha256();
+  if (has_total && !(total >= 0 && total <= kMaxArtifactBytes))
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "total_bytes = " + std::to_string(total) + " is out of range; allowed [0, 4 GiB]"};
+  if (sha256.size() > 64)
+    return {grpc::StatusCode::INVALID_ARGUMENT, "sha256 must be 64 hex digits"};
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->CheckLease(id, lease)));
   DEM_GRPC_ASSIGN(writer, b_->artifacts->Create(id, chunk.name()));
   do {
     if (chunk.data().size() > kMaxChunkBytes)
       return {grpc::StatusCode::INVALID_ARGUMENT, "data: chunks must be at most 1 MiB"};
+    if (writer->size() + static_cast<int64_t>(chunk.data().size()) > kMaxArtifactBytes)
+      return {grpc::StatusCode::INVALID_ARGUMENT, "an artifact must be at most 4 GiB"};
     DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(writer->Append(chunk.data())));
   } while (reader->Read(&chunk));
-  DEM_GRPC_ASSIGN(record, writer->Finish());
-  if (record.size_bytes > kMaxArtifactBytes)
-    return {grpc::StatusCode::INVALID_ARGUMENT, "an artifact must be at most 4 GiB"};
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->PutArtifact(id, lease, record)));
+  DEM_GRPC_ASSIGN(record, writer->Seal());
+  if (has_total && record.size_bytes != total)
+    return {grpc::StatusCode::DATA_LOSS,
+            "upload of \"" + record.name + "\" ended after " + std::to_string(record.size_bytes) +
+                " of its " + std::to_string(total) +
+                " bytes (the stream broke or a message did not parse); nothing was stored"};
+  if (!sha256.empty() && record.sha256 != sha256)
+    return {grpc::StatusCode::DATA_LOSS, "upload of \"" + record.name +
+                                             "\": the bytes received have SHA-256 " +
+                                             record.sha256 + ", not the " + sha256 +
+                                             " announced; nothing was stored"};
+  // The rename happens under the store's lock, after the lease check of the same
+  // transaction: a worker whose lease ended during the stream leaves the file alone.
+  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(
+      b_->store->PutArtifact(id, lease, record, [&] { return writer->Place(); })));
   resp->set_size_bytes(record.size_bytes);
   resp->set_sha256(record.sha256);
   return grpc::Status::OK;
@@ -141,7 +162,7 @@ grpc::Status WorkerServiceImpl::Fail(grpc::ServerContext* ctx, const v1::FailReq
                                      v1::FailReply* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
   DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
-  const std::string reason = req->reason().substr(0, 2000);
+  const std::string reason = Utf8Clean(req->reason(), 2000);
   const JobStore::FailKind kind = req->permanent()  ? JobStore::FailKind::kPermanent
                                   : req->handback() ? JobStore::FailKind::kHandback
                                                     : JobStore::FailKind::kRetry;

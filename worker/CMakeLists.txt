@@ -54,7 +54,8 @@ target_include_directories(dem_scenario PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gene
 # The worker's side of the service: lease, run, stream progress, upload (gRPC).
 file(GLOB DEM_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cc)
 add_library(dem_serve STATIC ${DEM_SERVE_SOURCES})
-target_link_libraries(dem_serve PUBLIC dem_scenario dem_proto spdlog::spdlog)
+find_package(OpenSSL REQUIRED)
+target_link_libraries(dem_serve PUBLIC dem_scenario dem_proto spdlog::spdlog OpenSSL::Crypto)
 
 add_executable(dem-worker ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 target_link_libraries(dem-worker PRIVATE dem_serve dem_scenario spdlog::spdlog)

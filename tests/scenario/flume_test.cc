@@ -108,6 +108,26 @@ TEST(FlumeTest, UnreachableRatioIsNamed) {
   EXPECT_NE(s.status().message().find("volume_ratio"), std::string::npos);
 }
 
+// Issue 18.1: density 1e-300 makes 30 kg some 1e305 particles; the count overflowed lround
+// to a negative number, which passed every check, and the worker died in vector::insert.
+TEST(FlumeTest, ACountPastEveryLimitIsRefusedNamingMassAndDensity) {
+  for (double density : {1e-300, 1e-6}) {
+    FlumeParams p = FindPreset("tiny")->params;
+    p.density_kg_m3 = density;
+    ASSERT_TRUE(p.Validate().ok());
+    CaseSpec c;
+    c.slope_deg = 45;
+    c.stone_pct = 30;
+    Result<FlumeScene> fs = BuildFlumeScene(c, p);
+    ASSERT_FALSE(fs.ok()) << density;
+    EXPECT_EQ(fs.status().code(), Status::Code::kInvalidArgument);
+    const std::string& m = fs.status().message();
+    EXPECT_NE(m.find("density_kg_m3"), std::string::npos) << m;
+    EXPECT_NE(m.find("at most 1e+08"), std::string::npos) << m;
+    EXPECT_FALSE(EstimateCost(c, p).ok());
+  }
+}
+
 TEST(FlumeTest, SceneHasTheGeometryOfTheDesign) {
   CaseSpec c;
   c.slope_deg = 30;

@@ -251,6 +251,20 @@ TEST(InsertionTest, ABlockThatCannotFitSaysWhichAndHowMany) {
   EXPECT_EQ(m.find('\n'), std::string::npos);
 }
 
+// Issue 18.1: 1e300 kg of 8.4e-5 kg balls is 1.2e304 bodies, past a long's range; lround's
+// overflow came back negative, passed the 1e8 check and aborted in vector::insert.
+TEST(InsertionTest, AMassNeedingMoreBodiesThanALongHoldsIsRefused) {
+  for (const char* mass : {"\"mass\": 1e300", "\"mass\": 1e10"}) {
+    Result<Scene> s = Parse(Patch(kBase, "\"count\": 200", mass));
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1});
+    ASSERT_FALSE(b.ok()) << mass;
+    EXPECT_EQ(b.status().code(), Status::Code::kInvalidArgument);
+    EXPECT_NE(b.status().message().find("needs more than 1e8 bodies"), std::string::npos)
+        << b.status().message();
+  }
+}
+
 TEST(InsertionTest, RegionSmallerThanTheBodyIsAnError) {
   Result<Scene> s =
       Parse(Patch(kBase, "\"hi\": [0.05, 0.05, 0.1]}}", "\"hi\": [0.05, 0.05, 0.003]}}"));

@@ -154,8 +154,8 @@ TEST_F(StoreTest, CompleteStoresTheResultOnceAndFailDecidesRetry) {
   auto la = store_->LeaseNext("w", 10, 1000);
   auto lb = store_->LeaseNext("w", 10, 1000);
   ASSERT_TRUE(la.ok() && la->has_value() && lb.ok() && lb->has_value());
-  ASSERT_TRUE(store_->PutArtifact(a->id, (*la)->lease_id, {"result.json", 12, "ab"}).ok());
-  EXPECT_FALSE(store_->PutArtifact(a->id, "stale", {"x", 1, "cd"}).ok());
+  ASSERT_TRUE(store_->PutArtifact(a->id, (*la)->lease_id, {"result.json", 12, "ab"}, nullptr).ok());
+  EXPECT_FALSE(store_->PutArtifact(a->id, "stale", {"x", 1, "cd"}, nullptr).ok());
   ASSERT_TRUE(store_->Complete(a->id, (*la)->lease_id, "result-bytes", 20).ok());
   EXPECT_FALSE(store_->Complete(a->id, (*la)->lease_id, "again", 30).ok());
   EXPECT_EQ(*store_->GetResult(a->id), "result-bytes");

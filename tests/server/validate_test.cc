@@ -81,5 +81,16 @@ TEST(TokenTableTest, ParsesRolesAndNamesTheBadLine) {
   EXPECT_FALSE(TokenTable::Parse("justatoken\n", "t").ok());
 }
 
+// Issue 18.6: an empty table allows every call, so a tokens file that names none must not
+// parse (demd started with every call allowed).
+TEST(TokenTableTest, AFileWithNoTokensIsRefused) {
+  for (const char* text : {"", "\n\n", "# client:abcdefgh\n   # nothing\n"}) {
+    auto t = TokenTable::Parse(text, "tokens.txt");
+    ASSERT_FALSE(t.ok()) << "\"" << text << "\"";
+    EXPECT_NE(t.status().message().find("tokens.txt: holds no tokens"), std::string::npos)
+        << t.status().message();
+  }
+}
+
 }  // namespace
 }  // namespace dem::server

@@ -15,6 +15,8 @@ using scene::FormatNumber;
 // Sphere-steps per second and thread of a flume run on the project's machine (measured with
 // the quick preset; the estimate is only as good as this figure on another machine).
 constexpr double kFlumeSphereStepsPerThread = 5e6;
+// The insertion's own limit on bodies per block (worker/scene/insertion.cc).
+constexpr double kMaxFlumeBodies = 1e8;
 
 // Tetrahedron of four spheres of radius r with edge a, centred on the origin.
 ClumpTemplate Tetrahedron(const std::string& name, double r, double a) {
@@ -213,8 +215,17 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   sc.insertion.push_back(fill);
   const double mf = fs.shapes.fine_volume * p.density_kg_m3;
   const double mc = fs.shapes.coarse_volume * p.density_kg_m3;
-  fs.coarse_bodies = sigma > 0 ? std::lround(sigma * p.total_mass_kg / mc) : 0;
-  fs.fine_bodies = sigma < 1 ? std::lround((1 - sigma) * p.total_mass_kg / mf) : 0;
+  // The counts in double first: user numbers (a density of 1e-300) can ask for more bodies
+  // than a long holds, and lround's overflow would pass as a negative count.
+  const double coarse_n = sigma > 0 ? sigma * p.total_mass_kg / mc : 0;
+  const double fine_n = sigma < 1 ? (1 - sigma) * p.total_mass_kg / mf : 0;
+  if (!(coarse_n + fine_n <= kMaxFlumeBodies))
+    return Status::InvalidArgument(
+        "total_mass_kg " + FormatNumber(p.total_mass_kg) + " at density_kg_m3 " +
+        FormatNumber(p.density_kg_m3) + " needs " + FormatNumber(coarse_n + fine_n) +
+        " particles; at most " + FormatNumber(kMaxFlumeBodies));
+  fs.coarse_bodies = std::lround(coarse_n);
+  fs.fine_bodies = std::lround(fine_n);
   fs.coarse_mass = fs.coarse_bodies * mc;
   fs.fine_mass = fs.fine_bodies * mf;
   const long bodies = fs.coarse_bodies + fs.fine_bodies;

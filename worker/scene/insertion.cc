@@ -111,12 +111,15 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
     long n = req.count;
     if (req.count == 0) {
       const double m = req.shapes[s].clump->props.mass;
-      n = std::lround(req.shapes[s].mass_fraction * req.mass / m);
+      // In double first: lround of a count past a long's range (mass 1e300) is undefined
+      // and came back negative, past the limit's check.
+      const double want = req.shapes[s].mass_fraction * req.mass / m;
       report->target_mass = req.mass;
-      if (n > 100000000) {
+      if (!(want <= 1e8)) {
         return Status::InvalidArgument(req.name + ": mass " + FormatNumber(req.mass) +
                                        " kg needs more than 1e8 bodies");
       }
+      n = std::lround(want);
     }
     order.insert(order.end(), n, static_cast<int>(s));
   }

@@ -1,11 +1,16 @@
 #include "worker/serve/agent.h"
 
 #include <grpcpp/grpcpp.h>
+#include <openssl/evp.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <memory>
 #include <condition_variable>
 #include <filesystem>
 #include <fstream>
@@ -62,8 +67,38 @@ std::vector<std::string> CaseFolders(const std::string& work_dir, size_t max, bo
   return out;
 }
 
+struct FileDigest {
+  int64_t size = 0;
+  std::string sha256;  // lower-case hex
+};
+
+Result<FileDigest> DigestFile(const std::string& path) {
+  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "rb"), &std::fclose);
+  if (!f) return Status::IoError(path + ": cannot open: " + std::strerror(errno));
+  std::unique_ptr<EVP_MD_CTX, void (*)(EVP_MD_CTX*)> ctx(EVP_MD_CTX_new(), &EVP_MD_CTX_free);
+  EVP_DigestInit_ex(ctx.get(), EVP_sha256(), nullptr);
+  FileDigest d;
+  std::string buf(kChunkBytes, '\0');
+  size_t n;
+  while ((n = std::fread(buf.data(), 1, buf.size(), f.get())) > 0) {
+    EVP_DigestUpdate(ctx.get(), buf.data(), n);
+    d.size += static_cast<int64_t>(n);
+  }
+  if (std::ferror(f.get())) return Status::IoError(path + ": read failed");
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int len = 0;
+  EVP_DigestFinal_ex(ctx.get(), md, &len);
+  static const char* hex = "0123456789abcdef";
+  for (unsigned int i = 0; i < len; ++i) {
+    d.sha256 += hex[md[i] >> 4];
+    d.sha256 += hex[md[i] & 15];
+  }
+  return d;
+}
+
 bool Retryable(const grpc::Status& s) {
   return s.error_code() == grpc::StatusCode::UNAVAILABLE ||
+         s.error_code() == grpc::StatusCode::DATA_LOSS ||
          s.error_code() == grpc::StatusCode::DEADLINE_EXCEEDED ||
          s.error_code() == grpc::StatusCode::INTERNAL ||
          s.error_code() == grpc::StatusCode::RESOURCE_EXHAUSTED ||
@@ -73,6 +108,22 @@ bool Retryable(const grpc::Status& s) {
 bool AuthError(const grpc::Status& s) {
   return s.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
          s.error_code() == grpc::StatusCode::PERMISSION_DENIED;
+}
+
+// RunCase with any exception turned into a failure of the case, so that a case the checks
+// missed fails with its cause recorded instead of taking the worker down on every lease (a
+// std::length_error from a count past every limit did, and the case then ended as "lease
+// expired"). Running out of memory may be the worker's trouble (Internal: the case is retried
+// within its attempts); anything else is the case's (InvalidArgument: it fails for good).
+Result<scenario::CaseResult> RunCaseCatching(const scenario::CaseSpec& spec,
+                                             const scenario::CaseRunOptions& ro) {
+  try {
+    return scenario::RunCase(spec, ro);
+  } catch (const std::bad_alloc&) {
+    return Status::Internal("out of memory while running the case");
+  } catch (const std::exception& e) {
+    return Status::InvalidArgument(std::string("the case could not be run: ") + e.what());
+  }
 }
 
 class Agent {
@@ -180,6 +231,11 @@ grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) 
   std::sort(files.begin(), files.end());
   for (const fs::path& f : files) {
     const std::string name = fs::relative(f, dir).string();
+    // Size and digest first, announced in the first chunk, so that demd refuses an upload
+    // that did not arrive whole; its reply is checked against them too.
+    const Result<FileDigest> digest = DigestFile(f.string());
+    if (!digest.ok())
+      return {grpc::StatusCode::INTERNAL, "upload: " + digest.status().message()};
     grpc::Status s = WithRetry(
         [&]() -> grpc::Status {
           grpc::ClientContext ctx;
@@ -196,13 +252,21 @@ grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) 
               chunk.set_case_id(lease.case_id());
               chunk.set_lease_id(lease.lease_id());
               chunk.set_name(name);
+              chunk.set_total_bytes(digest->size);
+              chunk.set_sha256(digest->sha256);
             }
             first = false;
             chunk.set_data(buf.data(), static_cast<size_t>(in.gcount()));
             if (!writer->Write(chunk)) break;
           } while (in);
           writer->WritesDone();
-          return writer->Finish();
+          grpc::Status st = writer->Finish();
+          if (st.ok() && (reply.size_bytes() != digest->size || reply.sha256() != digest->sha256))
+            st = {grpc::StatusCode::DATA_LOSS,
+                  name + ": demd stored " + std::to_string(reply.size_bytes()) + " bytes, SHA-256 " +
+                      reply.sha256() + "; sent " + std::to_string(digest->size) + ", " +
+                      digest->sha256};
+          return st;
         },
         "upload");
     if (!s.ok()) return s;
@@ -266,7 +330,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
   };
-  Result<scenario::CaseResult> r = scenario::RunCase(spec, ro);
+  Result<scenario::CaseResult> r = RunCaseCatching(spec, ro);
   if (r.ok() && r->resumed_at_step >= 0)
     spdlog::info("case {}: carried on from the resume point at step {}", lease.case_id(),
                  r->resumed_at_step);

@@ -1,0 +1,154 @@
+"""Defects found by trying the service as a hostile user would (issue 18), each a test that
+failed before its fix: a case that aborted the worker, a corrupt upload message taken as the
+upload's end, a long failure reason that broke every listing, a tokens file that opened demd,
+and a demd that could not be restarted right after a SIGKILL.
+
+Run one: DEMSVC_BUILD=build python3 tests/service/hostile_test.py HostileTest
+"""
+import hashlib
+import json
+import os
+import subprocess
+import signal
+import sys
+import time
+import unittest
+
+sys.path.insert(0, os.path.dirname(__file__))
+from harness import DEMD, WORKER, stubs, wait_for  # noqa: E402
+from service_test import ServiceCase  # noqa: E402
+
+import grpc  # noqa: E402
+
+
+class HostileTest(ServiceCase):
+    def test_a_case_past_every_count_fails_with_its_cause_and_the_worker_lives(self):
+        # 18.1: density 1e-300 passes the range check, but makes 30 kg ~1e305 particles; the
+        # count overflowed lround and the worker died by SIGABRT on each lease.
+        s = self.make("abort")
+        s.start_demd()
+        worker = s.start_worker("w")
+        r = s.demctl("submit", "--slope", "45", "--stone", "0", "--preset", "tiny", "--set",
+                     "density_kg_m3=1e-300", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        cid = json.loads(r.stdout)["id"]
+        c = wait_for(lambda: (lambda c: c if c["state"] in ("JOB_STATE_FAILED", "JOB_STATE_SUCCEEDED") else None)(
+            self.case(s, cid)), 60, "the case to end")
+        self.assertEqual(c["state"], "JOB_STATE_FAILED")
+        self.assertIn("density_kg_m3", c["error"])
+        self.assertIn("particles; at most", c["error"])
+        self.assertEqual(c.get("attempts", 0), 1)  # refused as the case's fault, not retried
+        self.assertIsNone(worker.poll(), "the worker died")
+
+    def test_an_upload_that_did_not_arrive_whole_is_refused(self):
+        # 18.3: a message that does not parse ends the server's reading like the end of the
+        # stream; it was taken as the end, the file stored truncated and OK returned.
+        pb = stubs()
+        s = self.make("upload")
+        s.start_demd()
+        ch = s.channel()
+        jobs = pb.js_grpc.JobServiceStub(ch)
+        work = pb.ws_grpc.WorkerServiceStub(ch)
+        spec = pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")
+        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=spec))
+        lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
+        self.assertEqual(lease.case_id, sub.case.id)
+        data = b"0123456789" * 1000
+        digest = hashlib.sha256(data).hexdigest()
+
+        def first(**kw):
+            return pb.ws.UploadChunk(case_id=lease.case_id, lease_id=lease.lease_id,
+                                     name="series.csv", data=data[:4000], **kw)
+
+        raw = ch.stream_unary("/dem.v1.WorkerService/UploadArtifact",
+                              request_serializer=None,
+                              response_deserializer=pb.ws.UploadReply.FromString)
+        # Field 4 (data) announcing 2^31 bytes that never come: the message cannot parse.
+        corrupt = b"\x22\x80\x80\x80\x80\x08" + b"x" * 10
+        rest = pb.ws.UploadChunk(data=data[4000:]).SerializeToString()
+        with self.assertRaises(grpc.RpcError) as cm:
+            raw(iter([first(total_bytes=len(data), sha256=digest).SerializeToString(), corrupt,
+                      rest]))
+        self.assertEqual(cm.exception.code(), grpc.StatusCode.DATA_LOSS, cm.exception.details())
+        self.assertIn("ended after 4000 of its 10000 bytes", cm.exception.details())
+        # Whole but not the bytes announced.
+        with self.assertRaises(grpc.RpcError) as cm:
+            work.UploadArtifact(iter([first(total_bytes=len(data), sha256="0" * 64),
+                                      pb.ws.UploadChunk(data=data[4000:])]))
+        self.assertEqual(cm.exception.code(), grpc.StatusCode.DATA_LOSS)
+        self.assertIn("not the " + "0" * 64 + " announced", cm.exception.details())
+        # Nothing of either was recorded, so nothing is served.
+        with self.assertRaises(grpc.RpcError) as cm:
+            list(jobs.DownloadArtifact(pb.js.DownloadArtifactRequest(case_id=lease.case_id,
+                                                                     name="series.csv")))
+        self.assertEqual(cm.exception.code(), grpc.StatusCode.NOT_FOUND)
+        # The same upload whole is stored, and served byte for byte.
+        reply = work.UploadArtifact(iter([first(total_bytes=len(data), sha256=digest),
+                                          pb.ws.UploadChunk(data=data[4000:])]))
+        self.assertEqual((reply.size_bytes, reply.sha256), (len(data), digest))
+        got = b"".join(c.data for c in jobs.DownloadArtifact(
+            pb.js.DownloadArtifactRequest(case_id=lease.case_id, name="series.csv")))
+        self.assertEqual(got, data)
+        # A file left in the case folder that no upload recorded is not served.
+        folder = os.path.join(s.data, "artifacts", lease.case_id)
+        with open(os.path.join(folder, "series.csv.part99-0"), "wb") as f:
+            f.write(b"half")
+        with self.assertRaises(grpc.RpcError) as cm:
+            list(jobs.DownloadArtifact(pb.js.DownloadArtifactRequest(
+                case_id=lease.case_id, name="series.csv.part99-0")))
+        self.assertEqual(cm.exception.code(), grpc.StatusCode.NOT_FOUND)
+
+    def test_a_long_reason_cut_inside_a_character_leaves_listings_working(self):
+        # 18.4: the reason was cut at byte 2,000 inside a character; from then on GetCase of
+        # that case, ListCases and demctl list failed for everyone.
+        pb = stubs()
+        s = self.make("utf8")
+        s.start_demd()
+        ch = s.channel()
+        jobs = pb.js_grpc.JobServiceStub(ch)
+        work = pb.ws_grpc.WorkerServiceStub(ch)
+        spec = pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")
+        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=spec))
+        lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
+        reason = "x" * 1999 + "\u00e9" * 10
+        work.Fail(pb.ws.FailRequest(case_id=lease.case_id, lease_id=lease.lease_id,
+                                    reason=reason, permanent=True))
+        got = jobs.GetCase(pb.js.GetCaseRequest(id=sub.case.id))
+        self.assertEqual(got.error, "x" * 1999)
+        self.assertEqual(len(jobs.ListCases(pb.js.ListCasesRequest()).cases), 1)
+        r = s.demctl("list")
+        self.assertEqual(r.returncode, 0, r.stderr)
+
+    def test_a_tokens_file_naming_no_token_stops_demd(self):
+        # 18.6: an empty or comments-only --tokens file started demd with every call allowed.
+        s = self.make("tokens")
+        path = os.path.join(s.dir, "tokens")
+        for text in ["", "# client:abcdefgh\n\n"]:
+            with open(path, "w") as f:
+                f.write(text)
+            r = subprocess.run([DEMD, "--listen", s.addr, "--data", s.data, "--tokens", path],
+                               capture_output=True, text=True, timeout=30)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn("holds no tokens", r.stderr)
+
+    def test_demd_restarts_at_once_after_a_sigkill_with_local_workers(self):
+        # 18.11: the lock's descriptor was inherited by the local workers, which outlive a
+        # killed demd while they hand back; for 10-20 s a new demd said the data was in use.
+        s = self.make("relock", demd_args=["--local-workers", "1", "--worker-binary", WORKER])
+        s.start_demd()
+        # The tiny preset whole (tens of seconds), so that the case is still running.
+        r = s.demctl("submit", "--slope", "45", "--stone", "30", "--preset", "tiny", "--json")
+        self.assertEqual(r.returncode, 0, r.stderr)
+        cid = json.loads(r.stdout)["id"]
+        wait_for(lambda: self.case(s, cid)["state"] == "JOB_STATE_RUNNING", 60, "the case to run",
+                 interval=0.05)
+        s.demd.send_signal(signal.SIGKILL)
+        s.demd.wait(10)
+        t0 = time.time()
+        s.start_demd()  # asserts that it serves
+        self.assertLess(time.time() - t0, 10)
+        self.assertNotIn("is in use by another demd", s.log("demd-2"))
+
+
+if __name__ == "__main__":
+    unittest.main(argv=[sys.argv[0]] + sys.argv[1:], verbosity=2)
