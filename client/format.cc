@@ -123,6 +123,7 @@ std::string DepositTable(const v1::DepositResult& r) {
       {"static accumulation angle, -x flank", r.angle_neg_x_deg(), "deg"},
       {"critical distance L_c", r.critical_distance_m(), "m"},
       {"mass deposited on the base plate", r.deposited_mass_kg(), "kg"},
+      {"mass lost off the plate (removed)", r.mass_lost_fine_kg() + r.mass_lost_coarse_kg(), "kg"},
       {"coarse/fine divergence time", r.divergence_time_s(), "s"},
   };
   std::string out;

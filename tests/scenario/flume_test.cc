@@ -160,6 +160,13 @@ TEST(FlumeTest, SceneHasTheGeometryOfTheDesign) {
   const double mc = fs->shapes.coarse_volume * p.density_kg_m3;
   EXPECT_NEAR(fs->coarse_mass, 15.0, 0.5 * mc);
   EXPECT_NEAR(fs->fine_mass, 15.0, 0.5 * mf);
+  // One sink: everything whose centre is a coarse diameter below the plate's top goes.
+  ASSERT_EQ(fs->scene.sinks.size(), 1u);
+  const Sink& sink = fs->scene.sinks[0];
+  EXPECT_EQ(sink.name, "off_plate");
+  EXPECT_EQ(sink.kind, Sink::Kind::kHalfSpace);
+  EXPECT_EQ(sink.point.z(), -p.coarse_diameter_m);
+  EXPECT_EQ(sink.normal, Eigen::Vector3d(0, 0, 1));
 }
 
 TEST(FlumeTest, CostEstimateOfQuickFitsTheBudget) {
@@ -213,6 +220,11 @@ TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
     EXPECT_FALSE(r->deposit.empty);
     mean_thickness[k % 2] += r->scalars.at("max_thickness_m") / kReplicates;
     EXPECT_GT(r->scalars.at("deposited_mass_kg"), 0.5 * 30.0);
+    // What left the plate was removed and counted: never more than what was not deposited.
+    const double lost = r->scalars.at("mass_lost_kg");
+    EXPECT_GE(lost, 0);
+    EXPECT_DOUBLE_EQ(lost, r->scalars.at("mass_lost_fine_kg") + r->scalars.at("mass_lost_coarse_kg"));
+    EXPECT_LE(r->scalars.at("deposited_mass_kg") + lost, r->scalars.at("total_mass_kg") * (1 + 1e-12));
     if (k % 2 == 1) {  // 65 deg against 30 deg, same replicate
       EXPECT_GT(r->scalars.at("runout_m"), results[k - 1]->scalars.at("runout_m"))
           << "replicate " << k / 2;
@@ -226,7 +238,7 @@ TEST(FlumeCaseTest, TinyRunoutGrowsAndThicknessFallsWithSlope) {
     for (const char* key : {"\"runout_m\"", "\"width_m\"", "\"max_thickness_m\"", "\"area_m2\"",
                             "\"angle_pos_x_deg\"", "\"angle_neg_x_deg\"",
                             "\"critical_distance_m\"", "\"deposited_mass_kg\"",
-                            "\"stop_reason\""})
+                            "\"mass_lost_kg\"", "\"stop_reason\""})
       EXPECT_NE(text.str().find(key), std::string::npos) << key;
   }
   std::printf("  mean maximum thickness over %d replicates: 30 deg %.4f m, 65 deg %.4f m\n",

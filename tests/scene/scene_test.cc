@@ -137,6 +137,26 @@ TEST(SceneTest, BadScenesGiveOneLineErrorsNamingFieldAndRange) {
        "walls[0].normal: must be a non-zero vector"},
       {"\"half_v\": [0, 0.01, 0]", "\"half_v\": [0.01, 0.01, 0]",
        "walls[2].half_v: must be perpendicular to half_u"},
+      {"\"insertion\": [", "\"sinks\": [{\"type\": \"drain\"}],\n  \"insertion\": [",
+       "sinks[0].type: unknown sink type \"drain\" (allowed: half_space, box)"},
+      {"\"insertion\": [", "\"sinks\": [{\"name\": \"x\"}],\n  \"insertion\": [",
+       "sinks[0]: \"type\" is required: one of \"half_space\", \"box\""},
+      {"\"insertion\": [",
+       "\"sinks\": [{\"type\": \"half_space\", \"point\": [0, 0, 0], \"normal\": [0, 0, 0]}],\n"
+       "  \"insertion\": [",
+       "sinks[0].normal: must not be zero"},
+      {"\"insertion\": [",
+       "\"sinks\": [{\"type\": \"box\", \"lo\": [0, 0, 0], \"hi\": [1, 1, 0]}],\n  \"insertion\": [",
+       "sinks[0].hi[2]: must be > lo[2] (0 m), got 0"},
+      {"\"insertion\": [",
+       "\"sinks\": [{\"type\": \"box\", \"lo\": [0, 0, 0], \"hi\": [1, 1, 1], \"point\": [0, 0, 0]}],"
+       "\n  \"insertion\": [",
+       "sinks[0]: unknown key \"point\" (allowed: name, type, lo, hi)"},
+      {"\"insertion\": [",
+       "\"sinks\": [{\"name\": \"a\", \"type\": \"half_space\", \"point\": [0, 0, 0], "
+       "\"normal\": [0, 0, 1]}, {\"name\": \"a\", \"type\": \"box\", \"lo\": [0, 0, 0], "
+       "\"hi\": [1, 1, 1]}],\n  \"insertion\": [",
+       "sinks[1]: duplicate sink name \"a\""},
   };
   for (const BadCase& c : cases) {
     Result<Scene> s = Parse(Patch(kBase, c.from, c.to));
@@ -313,6 +333,44 @@ TEST(RunnerTest, ShortRunWritesEveryOutput) {
   const std::string summary = ReadAll(dir + "/summary.json");
   EXPECT_NE(summary.find("\"stop_reason\": \"end_time\""), std::string::npos) << summary;
   EXPECT_NE(summary.find("\"bodies\": 30"), std::string::npos) << summary;
+}
+
+// A sink under a hole in the floor: the bodies that fall through are removed and counted in
+// summary.json by sink and group.
+TEST(RunnerTest, ASinkRemovesWhatFallsThroughAndTheSummaryCountsIt) {
+  std::string text = Patch(kBase, "\"count\": 200", "\"count\": 30");
+  // No floor plane and no bin: bodies fall freely from the region into the sink below.
+  text = Patch(text, "{\"name\": \"floor\", \"type\": \"plane\", \"material\": \"steel\", \"normal\": [0, 0, 1]},\n", "");
+  text = Patch(text, "{\"name\": \"bin\", \"type\": \"box\", \"lo\": [-0.05, -0.05, 0], \"hi\": [0.05, 0.05, 0.1],\n     \"open_top\": true},\n", "");
+  text = Patch(text, "\"insertion\": [",
+               "\"sinks\": [{\"name\": \"drain\", \"type\": \"half_space\", \"point\": [0, 0, -0.02], "
+               "\"normal\": [0, 0, 1]}],\n  \"insertion\": [");
+  text = Patch(text, "{\"run\": {\"time\": 0.01}}", "{\"run\": {\"time\": 0.2}}");
+  Result<Scene> s = Parse(text);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_EQ(s->sinks.size(), 1u);
+  Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1});
+  ASSERT_TRUE(b.ok()) << b.status().message();
+  const double mass = 30 * b->sim->prepared_template(0).props.mass;
+  const std::string dir = ::testing::TempDir() + "/scene_sink_test";
+  std::filesystem::remove_all(dir);
+  RunnerOptions ro;
+  ro.out_dir = dir;
+  ro.progress = nullptr;
+  Result<RunSummary> r = RunScene(*s, &*b, ro);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  // From at most 0.1 m up, 0.12 m of fall takes 0.16 s: all of them are gone by 0.2 s.
+  EXPECT_EQ(r->bodies, 30);
+  EXPECT_EQ(r->bodies_at_end, 0);
+  ASSERT_EQ(r->removed.size(), 1u);
+  EXPECT_EQ(r->removed[0].bodies, 30);
+  EXPECT_NEAR(r->removed[0].mass, mass, 1e-12 * mass);
+  const std::string summary = ReadAll(dir + "/summary.json");
+  EXPECT_NE(summary.find("\"bodies_at_end\": 0"), std::string::npos) << summary;
+  EXPECT_NE(summary.find("{\"sink\": \"drain\", \"group\": 0, \"bodies\": 30, \"mass_kg\": "),
+            std::string::npos)
+      << summary;
+  std::filesystem::remove_all(dir);
 }
 
 TEST(RunnerTest, SettleThenStopAtRest) {

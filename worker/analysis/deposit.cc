@@ -42,10 +42,8 @@ DepositResult AnalyzeDeposit(const Snapshot& snap, const DepositOptions& o) {
   r.critical_distance = kNaN;
   const size_t nb = snap.bodies.size();
   std::vector<uint8_t> on_plate(nb, 0);
-  std::vector<int> body_index(nb, -1);  // body id -> position in snap.bodies
   for (size_t b = 0; b < nb; ++b) {
     const BodyState& s = snap.bodies[b];
-    if (s.id >= 0 && static_cast<size_t>(s.id) < nb) body_index[s.id] = static_cast<int>(b);
     const double y = s.position.y() - o.toe_y;
     const bool over = y >= 0 && y <= o.plate_length &&
                       std::abs(s.position.x() - o.plate_x) <= 0.5 * o.plate_width &&
@@ -68,9 +66,10 @@ DepositResult AnalyzeDeposit(const Snapshot& snap, const DepositOptions& o) {
                o.plate_x + 0.5 * o.plate_width + margin, o.toe_y + o.plate_length + margin,
                o.cell_size);
   std::vector<int> sphere_body(snap.spheres.size(), -1);
+  const std::vector<int> body_of = SphereBodyIndex(snap);  // (ids are not indices after a sink)
   for (size_t k = 0; k < snap.spheres.size(); ++k) {
     const SphereState& sp = snap.spheres[k];
-    const int b = sp.body >= 0 && static_cast<size_t>(sp.body) < nb ? body_index[sp.body] : -1;
+    const int b = body_of[k];
     if (b < 0 || !on_plate[b]) continue;
     sphere_body[k] = b;
     fp.Add({sp.position.x(), sp.position.y(), sp.radius, b});

@@ -30,8 +30,11 @@ std::string DepositViewSvg(const Snapshot& snap, const ViewOptions& o, bool top)
   };
   std::vector<P> pts;
   pts.reserve(snap.spheres.size());
-  for (const SphereState& s : snap.spheres) {
-    const int group = snap.bodies[s.body].group;
+  const std::vector<int> body_of = SphereBodyIndex(snap);
+  for (size_t k = 0; k < snap.spheres.size(); ++k) {
+    const SphereState& s = snap.spheres[k];
+    if (body_of[k] < 0) continue;
+    const int group = snap.bodies[body_of[k]].group;
     const Eigen::Vector3d& x = s.position;
     if (top) {
       pts.push_back({x.x(), x.y() - o.toe_y, x.z(), s.radius, group});

@@ -2,6 +2,9 @@
 // built by the same set-up calls continues the run bit for bit: forces of the last step, the
 // neighbour lists (their order fixes the summation order) and every contact history are saved.
 #include <cerrno>
+#include <climits>
+#include <cstdint>
+#include <type_traits>
 #include <cstdio>
 #include <cstring>
 #include <string>
@@ -14,7 +17,11 @@
 namespace dem {
 namespace {
 
-constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '4'};
+// Version 5 added the body count to the header and, at the end, the bodies' ids and what the
+// sinks removed (a checkpoint may hold fewer bodies than the set-up made). Version 4 files
+// (no sinks, ids equal to indices) are still read.
+constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '5'};
+constexpr char kMagicV4[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '4'};
 
 // Quaternions as plain 4-doubles (Eigen's type is not trivially copyable in every build).
 std::vector<std::array<double, 4>> PackQ(const std::vector<Eigen::Quaterniond>& q) {
@@ -50,6 +57,32 @@ bool GetList(ByteReader& r, NeighborList& l, long owners, long partners) {
   return true;
 }
 
+// The loops index the sphere, clump and body arrays with each other unchecked: a file that
+// does not tie them together is refused.
+bool ConsistentBodies(const Engine& e, int64_t next_id) {
+  const long n = static_cast<long>(e.s.size()), m = static_cast<long>(e.c.size());
+  const long nb = static_cast<long>(e.bodies.size());
+  if (next_id < nb || next_id > INT32_MAX) return false;
+  for (long i = 0; i < n; ++i) {
+    if (e.s.clump[i] < -1 || e.s.clump[i] >= m || e.s.body[i] < 0 || e.s.body[i] >= nb)
+      return false;
+  }
+  for (long k = 0; k < m; ++k) {
+    const long s0 = e.c.first_sphere[k], ns = e.c.num_spheres[k];
+    if (s0 < 0 || ns < 1 || s0 + ns > n || e.c.body[k] < 0 || e.c.body[k] >= nb) return false;
+  }
+  for (const BodyRef& b : e.bodies) {
+    if (b.index < 0 || b.index >= (b.clump ? m : n) || b.template_id < 0 ||
+        b.template_id >= static_cast<int>(e.templates.size()))
+      return false;
+  }
+  for (long b = 0; b < nb; ++b)
+    if (e.body_id[b] < 0 || e.body_id[b] >= next_id) return false;
+  for (const SinkCount& sc : e.removed)
+    if (sc.sink < 0 || sc.sink >= static_cast<int>(e.sinks.size()) || sc.bodies < 0) return false;
+  return true;
+}
+
 }  // namespace
 
 Status Engine::SaveCheckpoint(const std::string& path) const {
@@ -63,6 +96,8 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   w.Put<uint64_t>(c.size());
   w.Put<uint64_t>(walls.size());
   w.Put<uint64_t>(prims.size());
+  w.Put<uint64_t>(bodies.size());
+  w.Put<int64_t>(next_body_id);  // bodies ever added: the set-up's count
   w.Put(time);
   w.Put(step);
   w.Put(dt);
@@ -99,6 +134,8 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   w.PutVec(thread_begin);
   PutList(w, pairs);
   PutList(w, wall_pairs);
+  w.PutVec(body_id);
+  w.PutVec(removed);
   const bool ok = w.ok();
   if (std::fclose(f) != 0 || !ok) {
     std::remove(tmp.c_str());
@@ -116,31 +153,45 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   ByteReader r(f);
   char magic[8];
   for (char& ch : magic) r.Get(ch);
-  if (!r.ok() || std::memcmp(magic, kMagic, 8) != 0) {
+  const bool v4 = r.ok() && std::memcmp(magic, kMagicV4, 8) == 0;
+  if (!r.ok() || (!v4 && std::memcmp(magic, kMagic, 8) != 0)) {
     std::fclose(f);
     return Status::InvalidArgument(path + ": not a demsvc checkpoint");
   }
-  uint64_t ns = 0, nc = 0, nw = 0, np = 0;
+  uint64_t ns = 0, nc = 0, nw = 0, np = 0, nb = bodies.size();
   r.Get(ns);
   r.Get(nc);
   r.Get(nw);
   r.Get(np);
-  if (ns != s.size() || nc != c.size() || nw != walls.size() || np != prims.size()) {
+  int64_t next_id = static_cast<int64_t>(nb);
+  if (!v4) {
+    r.Get(nb);
+    r.Get(next_id);
+  }
+  // Sinks may have removed bodies since the set-up: a version 5 file may hold fewer, made by a
+  // set-up that added as many bodies as this one (nothing adds bodies but the set-up and the
+  // caller, who adds them again before loading).
+  const bool fewer_ok = !v4 && next_id == next_body_id && ns <= s.size() && nc <= c.size() &&
+                        nb <= bodies.size();
+  if (!(fewer_ok || (ns == s.size() && nc == c.size() && next_id == next_body_id)) ||
+      nw != walls.size() || np != prims.size()) {
     std::fclose(f);
     return Status::InvalidArgument(
         path + ": checkpoint holds " + std::to_string(ns) + " spheres, " + std::to_string(nc) +
-        " clumps, " + std::to_string(nw) + " walls; this simulation has " +
-        std::to_string(s.size()) + ", " + std::to_string(c.size()) + ", " +
-        std::to_string(walls.size()) + " (build it with the same set-up first)");
+        " clumps, " + std::to_string(nw) + " walls (of " + std::to_string(next_id) +
+        " bodies added); this simulation has " + std::to_string(s.size()) + ", " +
+        std::to_string(c.size()) + ", " + std::to_string(walls.size()) + " (of " +
+        std::to_string(next_body_id) + ") (build it with the same set-up first)");
   }
   // Read over the live state, keeping a copy to put back if the file turns out to be bad, so
   // that a failed load leaves the simulation as it was.
   auto live = [this] {
     return std::tie(time, dt, step, builds, last_sort_step, s, c, bodies, x_at_build,
-                    wall_offset_at_build, thread_begin, pairs, wall_pairs);
+                    wall_offset_at_build, thread_begin, pairs, wall_pairs, body_id, next_body_id,
+                    removed);
   };
   const auto backup = std::apply([](auto&... v) { return std::make_tuple(v...); }, live());
-  const long num_bodies = static_cast<long>(bodies.size());
+  const long num_bodies = static_cast<long>(nb);
   double saved_dt = 0;
   int32_t saved_threads = 0;
   r.Get(time);
@@ -181,9 +232,19 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   r.GetVec(thread_begin);
   const bool lists_ok = GetList(r, pairs, n, n) &&
                         GetList(r, wall_pairs, n, static_cast<long>(np));
+  if (v4) {
+    body_id.resize(num_bodies);
+    for (long b = 0; b < num_bodies; ++b) body_id[b] = static_cast<int>(b);
+    removed.clear();
+  } else {
+    r.GetVec(body_id, num_bodies);
+    r.GetVec(removed);
+  }
   bool ranges_ok = thread_begin.empty() || (thread_begin.front() == 0 && thread_begin.back() == n);
   for (size_t t = 1; t < thread_begin.size(); ++t) ranges_ok &= thread_begin[t] >= thread_begin[t - 1];
-  const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0;
+  const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0 &&
+                  ConsistentBodies(*this, next_id);
+  static_assert(std::is_trivially_copyable_v<SinkCount>);
   std::fclose(f);
   if (!ok) {
     live() = backup;

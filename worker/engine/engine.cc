@@ -65,7 +65,7 @@ Result<int> Engine::AddBody(const BodyInit& b) {
   const double rho = materials.material(b.material).density;
   const double scale = rho / materials.material(template_material[b.template_id]).density;
   const double mass = pc.props.mass * scale;
-  const int body_id = static_cast<int>(bodies.size());
+  const int body_index = static_cast<int>(bodies.size());
   BodyRef ref;
   ref.template_id = b.template_id;
   const Eigen::Quaterniond q = b.orientation.normalized();
@@ -85,7 +85,7 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     s.inv_mass.push_back(inv_m);
     s.inv_inertia.push_back(inv_i);
     s.clump.push_back(clump);
-    s.body.push_back(body_id);
+    s.body.push_back(body_index);
     s.offset.push_back(off);
     s.body_offset.push_back(boff);
     x_at_build.push_back(x);
@@ -120,7 +120,7 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     c.mass.push_back(mass);
     c.first_sphere.push_back(static_cast<int>(s.size()));
     c.num_spheres.push_back(static_cast<int>(pc.radii.size()));
-    c.body.push_back(body_id);
+    c.body.push_back(body_index);
     for (size_t k = 0; k < pc.radii.size(); ++k) {
       const Eigen::Vector3d off = rot * pc.body_offsets[k];
       const Vec3 o = ToVec(off);
@@ -129,6 +129,8 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     }
   }
   bodies.push_back(ref);
+  const int id = next_body_id++;
+  body_id.push_back(id);
   if (initialized) {
     // Keep the lists consistent: a body added mid-run forces a rebuild on the next step.
     x_at_build.back() = {std::numeric_limits<double>::infinity(), 0, 0};
@@ -139,7 +141,7 @@ Result<int> Engine::AddBody(const BodyInit& b) {
       if (!st.ok()) return st;
     }
   }
-  return body_id;
+  return id;
 }
 
 Status Engine::Initialize() {
@@ -361,7 +363,7 @@ Snapshot Engine::TakeSnapshot() const {
   for (size_t id = 0; id < bodies.size(); ++id) {
     const BodyRef& b = bodies[id];
     BodyState bs;
-    bs.id = static_cast<int>(id);
+    bs.id = body_id[id];
     bs.template_id = b.template_id;
     if (!b.clump) {
       const int i = b.index;
@@ -385,7 +387,7 @@ Snapshot Engine::TakeSnapshot() const {
   snap.spheres.reserve(s.size());
   for (size_t i = 0; i < s.size(); ++i) {
     SphereState ss;
-    ss.body = s.body[i];
+    ss.body = body_id[s.body[i]];
     ss.radius = s.p[i].r;
     ss.position = ToEigen(s.p[i].x);
     snap.spheres.push_back(ss);

@@ -102,6 +102,12 @@ class Engine {
   SphereArrays s;
   ClumpArrays c;
   std::vector<BodyRef> bodies;
+  // Each body's id (as AddBody returned it): bodies are renumbered densely when sinks remove
+  // some (s.body and c.body hold the dense index), ids stay.
+  std::vector<int> body_id;
+  int next_body_id = 0;
+  std::vector<Sink> sinks;
+  std::vector<SinkCount> removed;  // ascending by (sink, group)
   std::vector<PairCoeffs> pair_table;
   int num_mat = 0;
   bool with_rolling = false;          // some pair uses EPSD: keep rolling torque histories
@@ -177,6 +183,16 @@ class Engine {
   // Re-orders bodies and spheres along a Morton curve (sphere_order.cc); the neighbour lists
   // are left for the next Rebuild to rebuild, histories kept.
   void SortSpheres();
+  // True when some body's centre of mass is inside a sink.
+  bool AnyBodyInSinks() const;
+  // Removes the bodies inside sinks (counted in `removed`); the lists are left for the next
+  // Rebuild, histories of the remaining pairs kept.
+  void RemoveSunkBodies();
+  // Puts spheres, clumps and bodies in a new order, keeping only those listed: new sphere i is
+  // old sphere_old_of[i], and so on. Every sphere of a kept body must be kept and vice versa.
+  // The lists keep their active pairs (histories) in the new numbering for the next Rebuild.
+  void Reorder(const std::vector<int>& sphere_old_of, const std::vector<int>& clump_old_of,
+               const std::vector<int>& body_old_of);
   void BuildSpeciesTable();
   void ComputeForces();
   void PairForces();

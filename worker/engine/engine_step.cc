@@ -85,8 +85,12 @@ void Engine::Step() {
   time += dt;
   ++step;
   UpdateWalls(time);
-  if (NeedsRebuild()) {
+  // Sinks are checked every kSinkCheckEvery steps; a body in one forces the rebuild that
+  // removes it (and a rebuild due anyway removes what has entered since the last check).
+  const bool sink_due = !sinks.empty() && step % kSinkCheckEvery == 0 && AnyBodyInSinks();
+  if (sink_due || NeedsRebuild()) {
     const Clock::time_point r0 = Clock::now();
+    if (!sinks.empty()) RemoveSunkBodies();
     if (opt.sort_every > 0 && step - last_sort_step >= opt.sort_every) SortSpheres();
     Rebuild();
     times.rebuild += Seconds(Clock::now() - r0);

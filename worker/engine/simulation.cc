@@ -23,6 +23,23 @@ Status SimulationOptions::Validate() const {
   return Status::Ok();
 }
 
+Status Sink::Validate() const {
+  const std::string where = "sink " + name + ": ";
+  if (kind == Kind::kHalfSpace) {
+    if (!point.allFinite() || !normal.allFinite())
+      return Status::InvalidArgument(where + "point and normal must be finite");
+    if (!(normal.norm() > 0)) return Status::InvalidArgument(where + "normal must not be zero");
+  } else {
+    if (!lo.allFinite() || !hi.allFinite())
+      return Status::InvalidArgument(where + "lo and hi must be finite");
+    for (int i = 0; i < 3; ++i)
+      if (!(hi[i] > lo[i]))
+        return Status::InvalidArgument(where + "hi must exceed lo along " +
+                                       std::string(1, "xyz"[i]));
+  }
+  return Status::Ok();
+}
+
 Simulation::Simulation(const SimulationOptions& options)
     : engine_(std::make_unique<Engine>(options)) {}
 Simulation::~Simulation() = default;
@@ -127,6 +144,12 @@ Status Simulation::SetWallMotion(int wall, const WallMotion& motion) {
   return Status::Ok();
 }
 
+Result<int> Simulation::AddSink(const Sink& sink) {
+  DEM_RETURN_IF_ERROR(sink.Validate());
+  engine_->sinks.push_back(sink);
+  return static_cast<int>(engine_->sinks.size()) - 1;
+}
+
 int Simulation::FindWall(const std::string& name) const {
   for (size_t i = 0; i < engine_->walls.size(); ++i)
     if (engine_->walls[i].name == name) return static_cast<int>(i);
@@ -166,6 +189,8 @@ const MaterialTable& Simulation::materials() const { return engine_->materials; 
 const std::vector<Wall>& Simulation::walls() const { return engine_->walls; }
 const std::vector<WallPrimitive>& Simulation::primitives() const { return engine_->prims; }
 bool Simulation::wall_active(int wall) const { return engine_->wall_active[wall] != 0; }
+const std::vector<Sink>& Simulation::sinks() const { return engine_->sinks; }
+const std::vector<SinkCount>& Simulation::removed() const { return engine_->removed; }
 Status Simulation::SaveCheckpoint(const std::string& path) const {
   return engine_->SaveCheckpoint(path);
 }

@@ -17,6 +17,7 @@
 
 #include <Eigen/Dense>
 #include <Eigen/Geometry>
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -78,6 +79,31 @@ struct StepTimes {
   double total() const { return integrate + rebuild + pair_forces + wall_forces + other; }
 };
 
+// A region that removes from the simulation every body whose centre of mass enters it (what
+// has left the domain of interest stops costing steps and no longer holds a run short of rest).
+// Bodies are checked every kSinkCheckEvery steps and at each neighbour rebuild; a removed
+// body's id is not reused.
+struct Sink {
+  enum class Kind { kHalfSpace, kBox };
+  std::string name;
+  Kind kind = Kind::kHalfSpace;
+  // Half-space: removes bodies with (x - point) . normal < 0 (the normal points into what is
+  // kept; it need not be a unit vector).
+  Eigen::Vector3d point = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
+  // Box: removes bodies with lo <= x <= hi in every coordinate.
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();
+  Status Validate() const;
+};
+constexpr int kSinkCheckEvery = 10;
+
+// Bodies one sink has removed, of one group (kept in checkpoints).
+struct SinkCount {
+  int32_t sink = 0;   // index of the sink, in the order added
+  int32_t group = 0;  // the bodies' group
+  int64_t bodies = 0;
+  double mass = 0;    // kg
+};
+
 class Engine;  // implementation (hot arrays, neighbour lists)
 
 class Simulation {
@@ -101,6 +127,8 @@ class Simulation {
   int AddBox(const std::string& name, Vec3 lo, Vec3 hi, int material, bool open_top);
   int AddMesh(const std::string& name, const TriangleMesh& mesh, int material);
   Status SetWallMotion(int wall, const WallMotion& motion);
+  // Before or after Initialize; returns the sink's index.
+  Result<int> AddSink(const Sink& sink);
   int FindWall(const std::string& name) const;  // -1 if none
 
   Status Initialize();
@@ -120,7 +148,7 @@ class Simulation {
   long step() const;
   double time_step() const;
   double rayleigh_time() const;  // of the smallest sphere, s
-  int num_bodies() const;
+  int num_bodies() const;        // bodies present (added, less those sinks removed)
   int num_spheres() const;
   int num_contacts() const;      // sphere-sphere contacts with overlap at the last step
   SimdLevel simd_level() const;  // the contact kernel's width in use (after Initialize)
@@ -132,6 +160,10 @@ class Simulation {
   const std::vector<Wall>& walls() const;
   const std::vector<WallPrimitive>& primitives() const;
   bool wall_active(int wall) const;
+  const std::vector<Sink>& sinks() const;
+  // What the sinks have removed so far, one entry per (sink, group) that removed anything,
+  // ascending by sink then group.
+  const std::vector<SinkCount>& removed() const;
 
   // Checkpoint: the complete state (bodies, walls' clocks, contact histories, counters).
   // Restoring it into a Simulation built by the same set-up calls continues bit for bit.

@@ -22,7 +22,7 @@ struct BodyState {
 };
 
 struct SphereState {
-  int body = 0;
+  int body = 0;               // the id of its body (BodyState::id; not its index in bodies)
   double radius = 0;          // m
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // m
 };
@@ -33,6 +33,11 @@ struct Snapshot {
   std::vector<BodyState> bodies;    // in body-id order
   std::vector<SphereState> spheres; // every component sphere
 };
+
+// For each sphere of `snap`, the index in snap.bodies of its body (BodyState::id equal to its
+// SphereState::body), or -1 if no body has that id. Ids are indices until a sink removes a
+// body; after that they are not.
+std::vector<int> SphereBodyIndex(const Snapshot& snap);
 
 // Kinetic energy of one particle group.
 struct GroupEnergy {

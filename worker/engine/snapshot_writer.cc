@@ -177,32 +177,36 @@ void TangentBasis(Vec3 n, Vec3* u, Vec3* v) {
 
 }  // namespace
 
+std::vector<int> SphereBodyIndex(const Snapshot& s) {
+  const size_t n = s.spheres.size();
+  std::vector<int> body_index(n, -1);
+  std::unordered_map<int, int> by_id;
+  bool dense = true;  // bodies[i].id == i: the usual case, no map needed
+  for (size_t b = 0; b < s.bodies.size(); ++b) dense = dense && s.bodies[b].id == int(b);
+  if (!dense) {
+    by_id.reserve(s.bodies.size());
+    for (size_t b = 0; b < s.bodies.size(); ++b) by_id.emplace(s.bodies[b].id, int(b));
+  }
+  for (size_t i = 0; i < n; ++i) {
+    const int id = s.spheres[i].body;
+    if (dense) {
+      if (id >= 0 && size_t(id) < s.bodies.size()) body_index[i] = id;
+    } else if (auto it = by_id.find(id); it != by_id.end()) {
+      body_index[i] = it->second;
+    }
+  }
+  return body_index;
+}
+
 Status WriteSnapshotVtp(const std::string& path, const Snapshot& s) {
   // Body of each sphere, as an index into s.bodies.
   const size_t n = s.spheres.size();
-  std::vector<int> body_index(n);
-  {
-    std::unordered_map<int, int> by_id;
-    bool dense = true;  // bodies[i].id == i: the usual case, no map needed
-    for (size_t b = 0; b < s.bodies.size(); ++b) dense = dense && s.bodies[b].id == int(b);
-    if (!dense) {
-      by_id.reserve(s.bodies.size());
-      for (size_t b = 0; b < s.bodies.size(); ++b) by_id.emplace(s.bodies[b].id, int(b));
-    }
-    for (size_t i = 0; i < n; ++i) {
-      const int id = s.spheres[i].body;
-      int idx = -1;
-      if (dense) {
-        if (id >= 0 && size_t(id) < s.bodies.size()) idx = id;
-      } else if (auto it = by_id.find(id); it != by_id.end()) {
-        idx = it->second;
-      }
-      if (idx < 0) {
-        return Status::InvalidArgument("cannot write " + path + ": sphere " + std::to_string(i) +
-                                       " names body " + std::to_string(id) +
-                                       ", which is not in the snapshot");
-      }
-      body_index[i] = idx;
+  const std::vector<int> body_index = SphereBodyIndex(s);
+  for (size_t i = 0; i < n; ++i) {
+    if (body_index[i] < 0) {
+      return Status::InvalidArgument("cannot write " + path + ": sphere " + std::to_string(i) +
+                                     " names body " + std::to_string(s.spheres[i].body) +
+                                     ", which is not in the snapshot");
     }
   }
   auto body = [&](size_t i) -> const BodyState& { return s.bodies[size_t(body_index[i])]; };

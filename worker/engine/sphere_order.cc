@@ -1,5 +1,6 @@
 // Engine::SortSpheres: re-orders bodies (and so their spheres) along a Morton curve of their
-// cells, so that spheres close in space are close in memory. A flow scrambles the order it was
+// cells, so that spheres close in space are close in memory; Engine::RemoveSunkBodies: drops
+// the bodies sinks hold. Both through Engine::Reorder. A flow scrambles the order it was
 // inserted in; without this, 100k spheres cost ~40 % more per step than 20k (cache misses on
 // neighbours), as LIGGGHTS avoids with its own periodic atom sort.
 #include <algorithm>
@@ -26,23 +27,28 @@ uint64_t Morton(uint32_t x, uint32_t y, uint32_t z) {
   return spread(x) | spread(y) << 1 | spread(z) << 2;
 }
 
+// v in the new order, of old_of's length (entries not named are dropped).
 template <class T>
 void Permute(std::vector<T>& v, const std::vector<int>& old_of) {
-  std::vector<T> out(v.size());
+  std::vector<T> out(old_of.size());
   for (size_t i = 0; i < old_of.size(); ++i) out[i] = v[old_of[i]];
   v.swap(out);
 }
 
-// The active pairs of `list` in the new numbering, each stored under both ends (the history
-// negated under the partner, since delta_t and the rolling torque are those of the owner), so
-// that the next build finds it whichever end then owns the pair.
-NeighborList RemapPairs(const NeighborList& list, const std::vector<int>& new_of) {
-  const int n = static_cast<int>(new_of.size());
+// The active pairs of `list` in the new numbering (new_of[old], -1 for a sphere removed: its
+// pairs go), each stored under both ends (the history negated under the partner, since
+// delta_t and the rolling torque are those of the owner), so that the next build finds it
+// whichever end then owns the pair. `n` spheres remain.
+NeighborList RemapPairs(const NeighborList& list, const std::vector<int>& new_of, int n) {
+  const int n_old = static_cast<int>(new_of.size());
+  auto kept = [&](int i, int k) {
+    return list.active[k] && new_of[i] >= 0 && new_of[list.other[k]] >= 0;
+  };
   NeighborList out;
   out.start.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < n_old; ++i)
     for (int k = list.start[i]; k < list.start[i + 1]; ++k)
-      if (list.active[k]) {
+      if (kept(i, k)) {
         ++out.start[new_of[i] + 1];
         ++out.start[new_of[list.other[k]] + 1];
       }
@@ -54,9 +60,9 @@ NeighborList RemapPairs(const NeighborList& list, const std::vector<int>& new_of
   const bool rolling = !list.rolling.empty();
   if (rolling) out.rolling.resize(m);
   std::vector<int> fill(out.start.begin(), out.start.end() - 1);
-  for (int i = 0; i < n; ++i)
+  for (int i = 0; i < n_old; ++i)
     for (int k = list.start[i]; k < list.start[i + 1]; ++k) {
-      if (!list.active[k]) continue;
+      if (!kept(i, k)) continue;
       const int a = new_of[i], b = new_of[list.other[k]];
       const int pa = fill[a]++, pb = fill[b]++;
       out.other[pa] = b;
@@ -109,8 +115,8 @@ NeighborList RemapWallPairs(const NeighborList& list, const std::vector<int>& ol
 }  // namespace
 
 void Engine::SortSpheres() {
-  const int n = static_cast<int>(s.size());
   const int nb = static_cast<int>(bodies.size());
+  if (nb == 0) return;
   // Cells of the size used by the neighbour grid of the largest spheres, over the bounding box.
   double r_max = 0;
   Vec3 lo = s.p[0].x, hi = s.p[0].x;
@@ -135,7 +141,7 @@ void Engine::SortSpheres() {
 
   std::vector<int> old_of;        // new sphere index -> old
   std::vector<int> clump_old_of;  // new clump index -> old
-  old_of.reserve(n);
+  old_of.reserve(s.size());
   clump_old_of.reserve(c.size());
   for (int b : order) {
     const BodyRef& ref = bodies[b];
@@ -147,12 +153,87 @@ void Engine::SortSpheres() {
       for (int i = s0; i < s0 + c.num_spheres[ref.index]; ++i) old_of.push_back(i);
     }
   }
-  std::vector<int> new_of(n);
-  for (int i = 0; i < n; ++i) new_of[old_of[i]] = i;
-  std::vector<int> clump_new_of(c.size());
-  for (size_t k = 0; k < c.size(); ++k) clump_new_of[clump_old_of[k]] = static_cast<int>(k);
+  // Bodies keep their numbering (and so the order of snapshots and statistics).
+  std::vector<int> body_old_of(nb);
+  std::iota(body_old_of.begin(), body_old_of.end(), 0);
+  Reorder(old_of, clump_old_of, body_old_of);
+  last_sort_step = step;
+}
 
-  pairs = RemapPairs(pairs, new_of);
+namespace {
+
+// Index of the first sink holding x, or -1.
+int SinkOf(const std::vector<Sink>& sinks, Vec3 x) {
+  for (size_t k = 0; k < sinks.size(); ++k) {
+    const Sink& sk = sinks[k];
+    if (sk.kind == Sink::Kind::kHalfSpace) {
+      const Vec3 d = x - Vec3{sk.point.x(), sk.point.y(), sk.point.z()};
+      if (Dot(d, Vec3{sk.normal.x(), sk.normal.y(), sk.normal.z()}) < 0)
+        return static_cast<int>(k);
+    } else if (x.x >= sk.lo.x() && x.x <= sk.hi.x() && x.y >= sk.lo.y() && x.y <= sk.hi.y() &&
+               x.z >= sk.lo.z() && x.z <= sk.hi.z()) {
+      return static_cast<int>(k);
+    }
+  }
+  return -1;
+}
+
+}  // namespace
+
+bool Engine::AnyBodyInSinks() const {
+  for (const BodyRef& b : bodies)
+    if (SinkOf(sinks, b.clump ? c.x[b.index] : s.p[b.index].x) >= 0) return true;
+  return false;
+}
+
+void Engine::RemoveSunkBodies() {
+  std::vector<int> old_of, clump_old_of, body_old_of;
+  old_of.reserve(s.size());
+  clump_old_of.reserve(c.size());
+  body_old_of.reserve(bodies.size());
+  for (size_t b = 0; b < bodies.size(); ++b) {
+    const BodyRef& ref = bodies[b];
+    const int k = SinkOf(sinks, ref.clump ? c.x[ref.index] : s.p[ref.index].x);
+    if (k >= 0) {
+      const int g = ref.clump ? s.k[c.first_sphere[ref.index]].group : s.k[ref.index].group;
+      const double m = ref.clump ? c.mass[ref.index] : s.mass[ref.index];
+      auto it = std::lower_bound(removed.begin(), removed.end(), std::make_pair(k, g),
+                                 [](const SinkCount& a, std::pair<int, int> key) {
+                                   return std::make_pair(a.sink, a.group) < key;
+                                 });
+      if (it == removed.end() || it->sink != k || it->group != g)
+        it = removed.insert(it, SinkCount{k, g, 0, 0.0});
+      ++it->bodies;
+      it->mass += m;
+      continue;
+    }
+    body_old_of.push_back(static_cast<int>(b));
+    if (!ref.clump) {
+      old_of.push_back(ref.index);
+    } else {
+      clump_old_of.push_back(ref.index);
+      const int s0 = c.first_sphere[ref.index];
+      for (int i = s0; i < s0 + c.num_spheres[ref.index]; ++i) old_of.push_back(i);
+    }
+  }
+  if (body_old_of.size() == bodies.size()) return;  // none inside: nothing moves
+  // Spheres and clumps in their present order, less the removed.
+  std::sort(old_of.begin(), old_of.end());
+  std::sort(clump_old_of.begin(), clump_old_of.end());
+  Reorder(old_of, clump_old_of, body_old_of);
+}
+
+void Engine::Reorder(const std::vector<int>& old_of, const std::vector<int>& clump_old_of,
+                     const std::vector<int>& body_old_of) {
+  const int n = static_cast<int>(old_of.size());
+  std::vector<int> new_of(s.size(), -1);
+  for (int i = 0; i < n; ++i) new_of[old_of[i]] = i;
+  std::vector<int> clump_new_of(c.size(), -1);
+  for (size_t k = 0; k < clump_old_of.size(); ++k) clump_new_of[clump_old_of[k]] = static_cast<int>(k);
+  std::vector<int> body_new_of(bodies.size(), -1);
+  for (size_t b = 0; b < body_old_of.size(); ++b) body_new_of[body_old_of[b]] = static_cast<int>(b);
+
+  pairs = RemapPairs(pairs, new_of, n);
   wall_pairs = RemapWallPairs(wall_pairs, old_of);
   Permute(s.p, old_of);
   Permute(s.k, old_of);
@@ -181,12 +262,15 @@ void Engine::SortSpheres() {
   Permute(c.first_sphere, clump_old_of);
   Permute(c.num_spheres, clump_old_of);
   Permute(c.body, clump_old_of);
+  Permute(bodies, body_old_of);
+  Permute(body_id, body_old_of);
   for (int& k : s.clump)
     if (k >= 0) k = clump_new_of[k];
+  for (int& b : s.body) b = body_new_of[b];
+  for (int& b : c.body) b = body_new_of[b];
   for (BodyRef& ref : bodies) ref.index = ref.clump ? clump_new_of[ref.index] : new_of[ref.index];
   for (size_t k = 0; k < c.size(); ++k) c.first_sphere[k] = new_of[c.first_sphere[k]];
   IndexWallRows();  // the rows moved (Step rebuilds next anyway)
-  last_sort_step = step;
 }
 
 }  // namespace dem

@@ -195,6 +195,16 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   floor.normal = {0, 0, 1};
   floor.where = "flume: catch_floor";
   sc.walls.push_back(floor);
+  // What leaves the plate (over its edges, or off the chute's sides) is removed once its centre
+  // is a coarse diameter below the plate's top, beyond reach of the plate (a clump's spheres lie
+  // within 0.85 coarse diameters of its centre): it stops costing steps, and rest is judged over
+  // what remains. result.json counts it per group (mass_lost_*).
+  Sink off_plate;
+  off_plate.name = "off_plate";
+  off_plate.kind = Sink::Kind::kHalfSpace;
+  off_plate.point = {0, 0, -p.coarse_diameter_m};
+  off_plate.normal = {0, 0, 1};
+  sc.sinks.push_back(off_plate);
 
   // The fill: coarse share sigma of the mass, in the lengthened box.
   const double sigma = c.stone_pct / 100.0;

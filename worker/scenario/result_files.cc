@@ -112,6 +112,14 @@ std::map<std::string, double> ResultScalars(const CaseResult& r, const FlumeScen
   m["total_mass_kg"] = fs.fine_mass + fs.coarse_mass;
   m["fine_bodies"] = static_cast<double>(fs.fine_bodies);
   m["coarse_bodies"] = static_cast<double>(fs.coarse_bodies);
+  double lost[2] = {0, 0};  // fine, coarse: removed off the plate by the flume's sink
+  for (const SinkCount& c : s.removed) {
+    if (c.group == kFineGroup) lost[0] += c.mass;
+    if (c.group == kCoarseGroup) lost[1] += c.mass;
+  }
+  m["mass_lost_fine_kg"] = lost[0];
+  m["mass_lost_coarse_kg"] = lost[1];
+  m["mass_lost_kg"] = lost[0] + lost[1];
   m["run_time_s"] = s.simulated_time;
   m["settle_time_s"] = s.settle_time;
   m["wall_time_s"] = s.wall_time;

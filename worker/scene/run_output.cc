@@ -187,6 +187,16 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
   std::fprintf(f, "  \"bodies\": %d,\n  \"spheres\": %d,\n", s.bodies, s.spheres);
   std::fprintf(f, "  \"snapshots\": %d,\n", s.snapshots);
   std::fprintf(f, "  \"neighbor_builds\": %ld,\n", s.neighbor_builds);
+  if (!scene.sinks.empty()) {
+    std::fprintf(f, "  \"bodies_at_end\": %d,\n  \"removed\": [", s.bodies_at_end);
+    for (size_t k = 0; k < s.removed.size(); ++k) {
+      const SinkCount& c = s.removed[k];
+      std::fprintf(f, "%s\n    {\"sink\": %s, \"group\": %d, \"bodies\": %lld, \"mass_kg\": %.17g}",
+                   k ? "," : "", JsonQuote(scene.sinks[c.sink].name).c_str(), c.group,
+                   static_cast<long long>(c.bodies), c.mass);
+    }
+    std::fprintf(f, "%s],\n", s.removed.empty() ? "" : "\n  ");
+  }
   std::fprintf(f, "  \"final_kinetic_energy_J\": %.17g\n}\n", s.final_kinetic_energy);
   const bool failed = std::ferror(f) != 0;
   if (std::fclose(f) != 0 || failed) return Status::IoError(tmp + ": write failed");

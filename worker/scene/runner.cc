@@ -421,6 +421,8 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       summary.steps = sim.step();
       summary.neighbor_builds = sim.neighbor_builds();
       summary.final_kinetic_energy = sim.Stats().kinetic_energy;
+      summary.bodies_at_end = sim.num_bodies();
+      summary.removed = sim.removed();
       summary.wall_time = points.wall_time();
       DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
       return summary;
@@ -522,6 +524,8 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   if (out.last_snapshot_time() < t_end) DEM_RETURN_IF_ERROR(out.WriteSnapshot(t_end, sim));
   if (o.checkpoint_interval > 0) DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
   summary.final_kinetic_energy = sim.Stats().kinetic_energy;
+  summary.bodies_at_end = sim.num_bodies();
+  summary.removed = sim.removed();
   summary.snapshots = out.snapshots();
   summary.neighbor_builds = sim.neighbor_builds();
   summary.wall_time = points.wall_time();

@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "worker/engine/status.h"
 #include "worker/scene/scene.h"
@@ -81,6 +82,8 @@ struct RunSummary {
   int snapshots = 0;
   long neighbor_builds = 0;   // neighbour-list rebuilds, both stages
   double final_kinetic_energy = 0;  // J
+  int bodies_at_end = 0;             // bodies left (sinks remove some)
+  std::vector<SinkCount> removed;    // what the sinks removed, by sink and group
   long resumed_at_step = -1;  // the engine step this run carried on from, or -1
 };
 

@@ -239,7 +239,7 @@ Status ParseOutputs(const JsonNode& node, OutputOptions* o) {
 Status ParseRoot(const JsonNode& root, Scene* scene) {
   DEM_SCENE_OPEN(r, root,
                  {"description", "simulation", "materials", "default_interaction", "interactions",
-                  "templates", "walls", "insertion", "stages", "outputs"});
+                  "templates", "walls", "sinks", "insertion", "stages", "outputs"});
   if (std::optional<JsonNode> n = r.Get("description")) DEM_RETURN_IF_ERROR(n->String().status());
   if (std::optional<JsonNode> n = r.Get("simulation"))
     DEM_RETURN_IF_ERROR(ParseSimulation(*n, &scene->options));
@@ -275,6 +275,7 @@ Status ParseRoot(const JsonNode& root, Scene* scene) {
     scene->templates.push_back(t);
   }
   if (std::optional<JsonNode> n = r.Get("walls")) DEM_RETURN_IF_ERROR(ParseWalls(*n, scene));
+  if (std::optional<JsonNode> n = r.Get("sinks")) DEM_RETURN_IF_ERROR(ParseSinks(*n, scene));
   DEM_SCENE_ASSIGN(JsonNode insertion, r.Require("insertion"));
   DEM_RETURN_IF_ERROR(ParseInsertion(insertion, scene));
   DEM_SCENE_ASSIGN(JsonNode stages, r.Require("stages"));

@@ -110,6 +110,7 @@ struct Scene {
   std::vector<InteractionSpec> interactions;
   std::vector<TemplateSpec> templates;
   std::vector<WallSpec> walls;
+  std::vector<Sink> sinks;  // regions that remove the bodies entering them (both stages)
   std::vector<InsertionBlock> insertion;
   SettleStage settle;
   RunStage run;

@@ -139,6 +139,10 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     built.run_motions.push_back(w.motion);
   }
 
+  for (size_t i = 0; i < scene.sinks.size(); ++i) {
+    Result<int> id = sim.AddSink(scene.sinks[i]);
+    if (!id.ok()) return id.status().WithPrefix(scene.source + ": sinks[" + std::to_string(i) + "]");
+  }
   DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, &built));
   DEM_RETURN_IF_ERROR(sim.Initialize().WithPrefix(scene.source));
   built.plane_half_size = PlaneHalfSize(scene);

@@ -218,6 +218,53 @@ Status ParseWalls(const JsonNode& node, Scene* scene) {
   return Status::Ok();
 }
 
+Status ParseSinks(const JsonNode& node, Scene* scene) {
+  DEM_SCENE_ASSIGN(std::vector<JsonNode> items, node.Array());
+  for (size_t i = 0; i < items.size(); ++i) {
+    const JsonNode& item = items[i];
+    Sink sk;
+    if (!item.value().is_object()) return ObjectReader::Open(item, {}).status();
+    const Json* type = item.value().Find("type");
+    if (type == nullptr || !type->is_string())
+      return item.Error("\"type\" is required: one of \"half_space\", \"box\"");
+    std::vector<std::string_view> keys = {"name", "type"};
+    const std::string& t = type->string();
+    if (t == "half_space") {
+      sk.kind = Sink::Kind::kHalfSpace;
+      keys.insert(keys.end(), {"point", "normal"});
+    } else if (t == "box") {
+      sk.kind = Sink::Kind::kBox;
+      keys.insert(keys.end(), {"lo", "hi"});
+    } else {
+      return item.Member(*type, "type")
+          .Error("unknown sink type \"" + t + "\" (allowed: half_space, box)");
+    }
+    DEM_SCENE_OPEN(r, item, keys);
+    sk.name = "sink_" + std::to_string(i);
+    DEM_RETURN_IF_ERROR(r.String("name", &sk.name));
+    DEM_RETURN_IF_ERROR(CheckName(r, "name"));
+    for (const Sink& other : scene->sinks)
+      if (other.name == sk.name) return item.Error("duplicate sink name \"" + sk.name + "\"");
+    if (sk.kind == Sink::Kind::kHalfSpace) {
+      DEM_RETURN_IF_ERROR(r.RequiredVector3("point", &sk.point));
+      DEM_RETURN_IF_ERROR(r.RequiredVector3("normal", &sk.normal, NumberRange::Any()));
+      if (!(sk.normal.norm() > 0)) return r.Get("normal")->Error("must not be zero");
+    } else {
+      DEM_RETURN_IF_ERROR(r.RequiredVector3("lo", &sk.lo));
+      DEM_RETURN_IF_ERROR(r.RequiredVector3("hi", &sk.hi));
+      for (int k = 0; k < 3; ++k) {
+        if (!(sk.hi[k] > sk.lo[k])) {
+          return r.Get("hi")->Element(k).Error("must be > lo[" + std::to_string(k) + "] (" +
+                                               FormatNumber(sk.lo[k]) + " m), got " +
+                                               FormatNumber(sk.hi[k]));
+        }
+      }
+    }
+    scene->sinks.push_back(std::move(sk));
+  }
+  return Status::Ok();
+}
+
 Status ParseInsertion(const JsonNode& node, Scene* scene) {
   DEM_SCENE_ASSIGN(std::vector<JsonNode> items, node.Array(1));
   for (size_t i = 0; i < items.size(); ++i) {

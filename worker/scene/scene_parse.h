@@ -36,6 +36,7 @@ Status ParseMaterialRef(const ObjectReader& r, const Scene& scene, std::string* 
 
 Status ParseWalls(const JsonNode& node, Scene* scene);
 Status ParseInsertion(const JsonNode& node, Scene* scene);
+Status ParseSinks(const JsonNode& node, Scene* scene);
 
 }  // namespace dem::scene
 

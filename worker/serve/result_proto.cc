@@ -52,6 +52,8 @@ v1::DepositResult ToProto(const scenario::CaseSpec& spec, const scenario::CaseRe
   p.set_critical_distance_m(get("critical_distance_m"));
   p.set_deposited_mass_kg(get("deposited_mass_kg"));
   p.set_divergence_time_s(get("divergence_time_s"));
+  p.set_mass_lost_fine_kg(get("mass_lost_fine_kg"));
+  p.set_mass_lost_coarse_kg(get("mass_lost_coarse_kg"));
   for (const auto& [k, v] : r.scalars) (*p.mutable_scalars())[k] = v;
   for (const analysis::Band& b : r.deposit.bands) {
     v1::Band* pb = p.add_bands();
