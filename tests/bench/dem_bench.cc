@@ -62,6 +62,8 @@ int FlumeUsage(const char* why) {
                "  --threads T    OpenMP threads (default 1), for the preparation too\n"
                "  --steps N      timed steps (default 1000)\n"
                "  --after S      seconds after the gate opens where timing starts (default 0.3)\n"
+               "  --skin M       Verlet skin in metres for the whole run, preparation included\n"
+               "                 (default the scene's: half the smallest radius)\n"
                "  --cache DIR    where states are kept (default $XDG_CACHE_HOME or\n"
                "                 ~/.cache/demsvc; 'none' disables)\n"
                "  --state FILE   time from this state file (a cached *.after*ms file of any build:\n"
@@ -136,6 +138,8 @@ int Flume(int argc, char** argv) {
       if (!integer(&steps, 1)) return FlumeUsage("--steps needs a positive integer");
     } else if (a == "--after") {
       if (!number(&o.after)) return FlumeUsage("--after needs seconds >= 0");
+    } else if (a == "--skin") {
+      if (!number(&o.skin) || !(o.skin > 0)) return FlumeUsage("--skin needs a length > 0 in metres");
     } else if (a == "--cache") {
       if (k + 1 >= argc) return FlumeUsage("--cache needs a folder");
       cache = argv[++k];

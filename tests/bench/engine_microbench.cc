@@ -1,11 +1,16 @@
-// Google Benchmark micro-benchmarks: the contact kernel alone and one collapse step of the
-// 20k column (settled column cached as by dem-bench).
+// Google Benchmark micro-benchmarks: the contact kernel alone, one collapse step of the 20k
+// column (settled column cached as by dem-bench), and one sphere-list build of the quick
+// flume 0.3 s after the gate (the state cached as by dem-bench flume; DEMSVC_FLUME_STATE
+// names another state file, e.g. the standard case's, with DEMSVC_FLUME_PRESET its preset).
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cstdlib>
 
 #include "tests/bench/column_case.h"
+#include "tests/bench/flume_case.h"
 #include "worker/engine/hertz_mindlin.h"
+#include "worker/engine/neighbor_list.h"
 
 namespace {
 
@@ -54,6 +59,43 @@ void BM_ColumnCollapseStep(benchmark::State& state) {
       benchmark::Counter::kIsRate);
 }
 BENCHMARK(BM_ColumnCollapseStep)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+
+void BM_FlumeSphereList(benchmark::State& state) {
+  dem::bench::FlumeBenchOptions o;
+  const char* preset = std::getenv("DEMSVC_FLUME_PRESET");
+  o.spec.preset = preset ? preset : "quick";
+  o.threads = static_cast<int>(state.range(0));
+  o.verbose = false;
+  const char* file = std::getenv("DEMSVC_FLUME_STATE");
+  if (file) o.state_file = file;
+  const char* home = std::getenv("HOME");
+  o.cache_dir = std::string(home ? home : "/tmp") + "/.cache/demsvc";
+  auto b = dem::bench::PrepareFlume(o);
+  if (!b.ok()) {
+    state.SkipWithError(b.status().message().c_str());
+    return;
+  }
+  const dem::Snapshot snap = b->built.sim->TakeSnapshot();
+  std::vector<dem::Vec3> x;
+  std::vector<double> r;
+  std::vector<int> clump;
+  for (const dem::SphereState& s : snap.spheres) {
+    x.push_back({s.position.x(), s.position.y(), s.position.z()});
+    r.push_back(s.radius);
+    clump.push_back(s.body);  // each body's spheres are one clump
+  }
+  const double skin = 0.5 * *std::min_element(r.begin(), r.end());  // the engine's default
+  dem::NeighborList a, c;
+  long pairs = 0;
+  for (auto _ : state) {
+    dem::BuildSphereList(x, r, clump, skin, o.threads, false, c, &a);
+    std::swap(a, c);
+    pairs = static_cast<long>(c.size());
+  }
+  state.counters["pairs"] = static_cast<double>(pairs);
+  state.counters["spheres"] = static_cast<double>(x.size());
+}
+BENCHMARK(BM_FlumeSphereList)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

@@ -79,6 +79,7 @@ Result<FlumeBench> PrepareFlume(const FlumeBenchOptions& o) {
   Result<scenario::FlumeScene> fsc = scenario::BuildFlumeScene(o.spec, *params);
   if (!fsc.ok()) return fsc.status();
   scene::Scene sc = fsc->scene;
+  if (o.skin > 0) sc.options.skin = o.skin;
   sc.outputs.snapshot_interval = 0;
   sc.outputs.vtp = false;
   sc.outputs.csv = false;
@@ -93,7 +94,12 @@ Result<FlumeBench> PrepareFlume(const FlumeBenchOptions& o) {
     return b;
   }
 
-  const std::string key = scenario::CaseResumeKey(o.spec);
+  std::string key = scenario::CaseResumeKey(o.spec);
+  if (o.skin > 0) {
+    char buf[48];
+    std::snprintf(buf, sizeof buf, " skin %.17g", o.skin);
+    key += buf;
+  }
   char name[160];
   std::snprintf(name, sizeof name, "flume-%s-s%g-c%g-r%d-%016" PRIx64, o.spec.preset.c_str(),
                 o.spec.slope_deg, o.spec.stone_pct, o.spec.replicate, Fnv1a(key));

@@ -18,6 +18,7 @@ struct FlumeBenchOptions {
   scenario::CaseSpec spec;
   int threads = 1;
   double after = 0.3;        // s after the gate opens
+  double skin = 0;           // m, the Verlet skin (0: the scene's; the cache key holds it)
   std::string cache_dir;     // "" = no cache (build and settle every time)
   // A state file (written by an earlier run's cache, of any build) to start from instead:
   // the bench then builds the case's scene and loads it, whatever build made it.

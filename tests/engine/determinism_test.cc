@@ -32,13 +32,12 @@ struct Pile {
 
 Pile BuildPile(int threads, int nx, int ny, int nz, bool clumps, bool moving_wall,
                int sort_every = 1000, RollingModel rolling = RollingModel::kEpsd,
-               SimdLevel simd = SimdLevel::kAuto) {
+               SimdLevel simd = SimdLevel::kAuto, double skin = 0.1e-3) {
   SimulationOptions o;
   o.threads = threads;
   o.simd = simd;
   o.sort_every = sort_every;
-  o.skin =
-      0.1e-3;  // small skin: the lists are rebuilt (histories transferred) every few dozen steps
+  o.skin = skin;  // small skin: the lists are rebuilt (histories transferred) every few dozen steps
   Pile p;
   p.sim = std::make_unique<Simulation>(o);
   Simulation& sim = *p.sim;
@@ -248,6 +247,30 @@ TEST(DeterminismTest, CheckpointContinuesBitForBit) {
   EXPECT_GT(a.sim->neighbor_builds(), builds_at_checkpoint);  // lists rebuilt after the restart
   std::printf("  list builds: %ld at the checkpoint, %ld at the end; identical continuation\n",
               builds_at_checkpoint, a.sim->neighbor_builds());
+  std::remove(path.c_str());
+}
+
+// Lists saved with one skin are not valid under a larger one: loaded into a set-up with
+// another skin, the next step rebuilds them.
+TEST(DeterminismTest, ACheckpointOfAnotherSkinIsRebuiltAtTheNextStep) {
+  const std::string path = ::testing::TempDir() + "/determinism_skin.bin";
+  Pile a = BuildPile(1, 4, 4, 4, true, false);
+  a.sim->Run(200);
+  ASSERT_TRUE(a.sim->SaveCheckpoint(path).ok());
+  Pile same = BuildPile(1, 4, 4, 4, true, false);
+  ASSERT_TRUE(same.sim->LoadCheckpoint(path).ok());
+  const long builds = same.sim->neighbor_builds();
+  same.sim->Step();
+  EXPECT_EQ(same.sim->neighbor_builds(), builds);  // same skin: the saved lists are kept
+  // The same set-up but a skin 3x larger.
+  const double skin = a.sim->options().skin;
+  ASSERT_GT(skin, 0);
+  Pile c = BuildPile(1, 4, 4, 4, true, false, 1000, RollingModel::kEpsd, SimdLevel::kAuto,
+                     3 * skin);
+  ASSERT_TRUE(c.sim->LoadCheckpoint(path).ok());
+  const long c_builds = c.sim->neighbor_builds();
+  c.sim->Step();
+  EXPECT_EQ(c.sim->neighbor_builds(), c_builds + 1);
   std::remove(path.c_str());
 }
 

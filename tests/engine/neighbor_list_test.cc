@@ -1,9 +1,13 @@
 // The sphere-sphere neighbour list against a brute-force search over all pairs: the same pairs,
 // each under the same owner, rows ascending, for a compact pile (dense cell index) and a
-// spread-out cloud (hashed cells), with two size levels and clumps.
+// spread-out cloud (hashed cells), with two size levels and clumps; and contact histories
+// carried over a rebuild in which a pair changes owner.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
+#include <tuple>
 #include <random>
 #include <vector>
 
@@ -38,11 +42,20 @@ Cloud MakeCloud(int n, double side, double coarse_fraction, unsigned seed) {
   return c;
 }
 
-// Owner: the larger level (radii within a factor 2 share one, as the list defines them), else
-// the lower index.
+// Owner: the larger level (radii within a factor 2 share one, as the list defines them);
+// within a level the sphere whose cell of the level's grid (side 2 r_max + skin) comes first
+// by (z, y, x), then the lower index.
 std::vector<std::vector<int>> BruteForce(const Cloud& c, double skin) {
   const int n = static_cast<int>(c.x.size());
   auto level = [&](double r) { return r > 0.005 ? 1 : 0; };
+  double r_max[2] = {0, 0};
+  for (double r : c.r) r_max[level(r)] = std::max(r_max[level(r)], r);
+  auto cell_key = [&](int i) {
+    const double inv = 1.0 / (2.0 * r_max[level(c.r[i])] + skin);
+    return std::make_tuple(static_cast<int>(std::floor(c.x[i].z * inv)),
+                           static_cast<int>(std::floor(c.x[i].y * inv)),
+                           static_cast<int>(std::floor(c.x[i].x * inv)), i);
+  };
   std::vector<std::vector<int>> rows(n);
   for (int i = 0; i < n; ++i)
     for (int j = i + 1; j < n; ++j) {
@@ -50,7 +63,7 @@ std::vector<std::vector<int>> BruteForce(const Cloud& c, double skin) {
       const double cut = c.r[i] + c.r[j] + skin;
       if (Norm2(c.x[i] - c.x[j]) >= cut * cut) continue;
       const int li = level(c.r[i]), lj = level(c.r[j]);
-      if (lj > li) {
+      if (lj > li || (lj == li && cell_key(j) < cell_key(i))) {
         rows[j].push_back(i);
       } else {
         rows[i].push_back(j);
@@ -96,6 +109,42 @@ TEST(NeighborListTest, SpreadOutCloudMatchesBruteForce) {
   }
   ExpectSameAsBruteForce(c, 0.001, 1);
   ExpectSameAsBruteForce(c, 0.001, 2);
+}
+
+// Two spheres in contact on either side of a cell boundary: the one in the lower cell owns
+// the pair. Moved across the boundary (the other now in the lower cell), the pair changes
+// owner at the next build and its history goes with it, negated (the tangential spring is
+// the owner's), as does an EPSD rolling torque.
+TEST(NeighborListTest, AHistoryFollowsAPairThatChangesOwner) {
+  const double r = 0.002, skin = 0.001, cell = 2 * r + skin;
+  Cloud c;
+  c.x = {{cell - 0.1e-3, 0.5 * cell, 0.5 * cell}, {cell + 3.7e-3, 0.5 * cell, 0.5 * cell}};
+  c.r = {r, r};
+  c.clump = {-1, -1};
+  NeighborList a;
+  BuildSphereList(c.x, c.r, c.clump, skin, 1, true, NeighborList{}, &a);
+  ASSERT_EQ(a.size(), 1u);
+  ASSERT_EQ(a.start[1] - a.start[0], 1);  // sphere 0, in cell x = 0, owns it
+  a.active[0] = 1;
+  a.hist[0].shear = {1e-6, -2e-6, 3e-6};
+  a.rolling[0] = {4e-9, 5e-9, -6e-9};
+  // They trade places: sphere 1 is now in the lower cell.
+  std::swap(c.x[0], c.x[1]);
+  NeighborList b;
+  BuildSphereList(c.x, c.r, c.clump, skin, 1, true, a, &b);
+  ASSERT_EQ(b.size(), 1u);
+  ASSERT_EQ(b.start[2] - b.start[1], 1);  // sphere 1 owns it now
+  EXPECT_EQ(b.other[0], 0);
+  EXPECT_EQ(b.active[0], 1);
+  EXPECT_EQ(b.hist[0].shear.x, -1e-6);
+  EXPECT_EQ(b.hist[0].shear.y, 2e-6);
+  EXPECT_EQ(b.hist[0].shear.z, -3e-6);
+  EXPECT_EQ(b.rolling[0].z, 6e-9);
+  // Rebuilt in place, the same owner: the history as it was.
+  NeighborList d;
+  BuildSphereList(c.x, c.r, c.clump, skin, 2, true, b, &d);
+  EXPECT_EQ(d.hist[0].shear.x, -1e-6);
+  EXPECT_EQ(d.active[0], 1);
 }
 
 }  // namespace

@@ -230,7 +230,7 @@ TEST(SinkTest, AVersion4CheckpointIsStillRead) {
   const size_t nb = static_cast<size_t>(a.sim->num_bodies());
   ASSERT_EQ(bytes[7], '5');
   bytes[7] = '4';
-  bytes.erase(8 + 4 * 8, 16);  // the body count and bodies added, after the four counts
+  bytes.erase(8 + 4 * 8, 24);  // body count, bodies added and skin, after the four counts
   // The tail: body ids (count + ints), the removed counts (count, none).
   const size_t tail = 8 + 4 * nb + 8;
   bytes.resize(bytes.size() - tail);

@@ -3,6 +3,7 @@
 // neighbour lists (their order fixes the summation order) and every contact history are saved.
 #include <cerrno>
 #include <climits>
+#include <limits>
 #include <cstdint>
 #include <type_traits>
 #include <cstdio>
@@ -98,6 +99,7 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   w.Put<uint64_t>(prims.size());
   w.Put<uint64_t>(bodies.size());
   w.Put<int64_t>(next_body_id);  // bodies ever added: the set-up's count
+  w.Put(skin);                   // of the lists saved below
   w.Put(time);
   w.Put(step);
   w.Put(dt);
@@ -164,9 +166,11 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   r.Get(nw);
   r.Get(np);
   int64_t next_id = static_cast<int64_t>(nb);
+  double saved_skin = skin;  // (version 4 files were always loaded with their own)
   if (!v4) {
     r.Get(nb);
     r.Get(next_id);
+    r.Get(saved_skin);
   }
   // Sinks may have removed bodies since the set-up: a version 5 file may hold fewer, made by a
   // set-up that added as many bodies as this one (nothing adds bodies but the set-up and the
@@ -260,6 +264,11 @@ Status Engine::LoadCheckpoint(const std::string& path) {
     BalanceThreads();
   }
   for (int t = 0; t < threads && threads > 1; ++t) buf[t].assign(n, SphereLoad{});
+  // Lists built with another skin (a set-up with other options) are not valid for this one's:
+  // every sphere counts as moved, so the next step rebuilds them (histories kept).
+  if (saved_skin != skin)
+    std::fill(x_at_build.begin(), x_at_build.end(),
+              Vec3{std::numeric_limits<double>::infinity(), 0, 0});
   UpdateWalls(time);
   return Status::Ok();
 }

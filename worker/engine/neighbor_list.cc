@@ -47,6 +47,7 @@ struct Level {
   std::vector<int> around;
   // Items: members by cell.
   std::vector<int> item;
+  std::vector<int> item_cell;     // the cell of each item
   std::vector<double> ix, iy, iz, ir;
   std::vector<int> iclump;
 
@@ -82,6 +83,22 @@ struct Level {
           const int c = Find({x, y, z});
           if (c >= 0) f(cell_start[c], cell_start[c + 1]);
         }
+  }
+  // Calls f(p0, p1) for runs of items that together hold every item of the 13 cells after
+  // cell c in the half of the 26 around it with (dz, dy, dx) > (0, 0, 0) lexicographically:
+  // each pair of neighbouring cells is visited from one of them only.
+  template <class F>
+  void ForForward(int c, F&& f) const {
+    if (dense) {
+      const Cell cc{lo.x + c % nx, lo.y + (c / nx) % ny, lo.z + c / (nx * ny)};
+      ForCells({cc.x + 1, cc.y, cc.z}, {cc.x + 1, cc.y, cc.z}, f);
+      ForCells({cc.x - 1, cc.y + 1, cc.z}, {cc.x + 1, cc.y + 1, cc.z}, f);
+      ForCells({cc.x - 1, cc.y - 1, cc.z + 1}, {cc.x + 1, cc.y + 1, cc.z + 1}, f);
+      return;
+    }
+    const int* a = &around[27 * c];
+    for (int q = 14; q < 27; ++q)  // q = 9 (dz + 1) + 3 (dy + 1) + dx + 1; 13 is the cell
+      if (a[q] >= 0) f(cell_start[a[q]], cell_start[a[q] + 1]);
   }
   // Same as ForCells over the 27 cells around member k's cell.
   template <class F>
@@ -146,6 +163,7 @@ struct Level {
     for (size_t c = 0; c < nc; ++c) cell_start[c + 1] = cell_start[c] + count[c];
     std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
     item.resize(nm);
+    item_cell.resize(nm);
     ix.resize(nm);
     iy.resize(nm);
     iz.resize(nm);
@@ -155,6 +173,7 @@ struct Level {
       const int pos = fill[member_cell[k]]++;
       const int i = members[k];
       item[pos] = i;
+      item_cell[pos] = member_cell[k];
       ix[pos] = x[i].x;
       iy[pos] = x[i].y;
       iz[pos] = x[i].z;
@@ -175,7 +194,8 @@ struct Level {
 
 }  // namespace
 
-void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out) {
+void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out,
+                 bool symmetric) {
   // Sized without clearing (`out` may hold an earlier list's memory); each row is cleared by
   // the thread that fills it.
   out->hist.resize(out->other.size());
@@ -192,21 +212,34 @@ void InitHistory(bool with_rolling, int threads, const NeighborList& old, Neighb
       if (with_rolling) out->rolling[k] = Vec3{};
     }
     if (!have_old) continue;
-    const int o0 = old.start[i], o1 = old.start[i + 1];
-    if (o0 == o1) continue;
-    auto take = [&](int k, int m) {
+    auto take = [&](int k, int m, bool flip) {
       if (!old.active[m]) return;
       out->hist[k] = old.hist[m];
       out->active[k] = 1;
       if (copy_rolling) out->rolling[k] = old.rolling[m];
+      if (flip) {  // delta_t and the rolling torque are the owner's: the other end's negated
+        out->hist[k].shear = -out->hist[k].shear;
+        if (copy_rolling) out->rolling[k] = -out->rolling[k];
+      }
     };
     // Both rows ascending (built rows are sorted, and so are SortSpheres' re-numbered ones):
     // one merge walk.
+    const int o0 = old.start[i], o1 = old.start[i + 1];
     int m = o0;
-    for (int k = out->start[i]; k < out->start[i + 1] && m < o1; ++k) {
+    for (int k = out->start[i]; k < out->start[i + 1]; ++k) {
       const int j = out->other[k];
       while (m < o1 && old.other[m] < j) ++m;
-      if (m < o1 && old.other[m] == j) take(k, m);
+      if (m < o1 && old.other[m] == j) {
+        take(k, m, false);
+      } else if (symmetric) {
+        // Owned from the other end before (a pair of one size level belongs to the sphere
+        // whose cell comes first, and spheres move between cells).
+        for (int q = old.start[j]; q < old.start[j + 1]; ++q)
+          if (old.other[q] == static_cast<int>(i)) {
+            take(k, q, true);
+            break;
+          }
+      }
     }
   }
 }
@@ -233,13 +266,11 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
   for (double v : radii)
     if (level_min.empty() || v > 2.0 * level_min.back()) level_min.push_back(v);
   const int nl = static_cast<int>(level_min.size());
-  std::vector<int> level_of(n, 0);
   std::vector<Level> levels(nl);
   for (int i = 0; i < n; ++i) {
     const int l =
         static_cast<int>(std::upper_bound(level_min.begin(), level_min.end(), r[i]) -
                          level_min.begin()) - 1;
-    level_of[i] = l;
     levels[l].members.push_back(i);
     levels[l].r_max = std::max(levels[l].r_max, r[i]);
   }
@@ -248,59 +279,86 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
     lv.inv_cell = 1.0 / lv.cell;
     lv.Bin(x, r, clump);
   }
-  // Where each sphere sits in its level's member list.
-  std::vector<int> member_pos(n);
-  for (const Level& lv : levels)
-    for (size_t k = 0; k < lv.members.size(); ++k) member_pos[lv.members[k]] = static_cast<int>(k);
-
-  // Each thread builds the rows of a contiguous range of owners; rows are then concatenated.
+  // Rows by item, level by level, each thread a contiguous share of each level's items. A
+  // pair of one level is found once, from the item whose cell comes first (its own cell's
+  // later items and the 13 cells of the forward half-shell: half the candidates of a search of
+  // all 27), and owned by that item's sphere; a pair of two levels by the sphere of the higher
+  // one, searching the lower level's cells within its reach. Rows land in per-thread buffers
+  // and are then put in sphere order.
   std::vector<std::vector<int>> part_other(threads);
-  std::vector<int> counts(n, 0);
+  std::vector<int> counts(n, 0), row_thread(n, 0);
+  std::vector<long> row_at(n, 0);
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();
     const int nt = omp_get_num_threads();
-    const int i0 = static_cast<int>(static_cast<long>(n) * tid / nt);
-    const int i1 = static_cast<int>(static_cast<long>(n) * (tid + 1) / nt);
     std::vector<int>& mine = part_other[tid];
+    mine.clear();
     std::vector<int> row(64);
-    for (int i = i0; i < i1; ++i) {
-      int m_row = 0;
-      const Vec3 xi = x[i];
-      const double ri = r[i];
-      const int ci = clump[i];
-      const int li = level_of[i];
-      // Candidates of items [p0, p1) of level lv, those with an index above `above`:
-      // branch-free, the row grown beforehand to hold them all.
-      auto scan = [&](const Level& lv, int above) {
-        return [&, above](int p0, int p1) {
-          if (static_cast<int>(row.size()) < m_row + p1 - p0) row.resize(2 * (m_row + p1 - p0));
-          int* out_row = row.data();
-          for (int p = p0; p < p1; ++p) {
-            const double dx = xi.x - lv.ix[p], dy = xi.y - lv.iy[p], dz = xi.z - lv.iz[p];
-            const double cut = ri + lv.ir[p] + skin;
-            const int j = lv.item[p];
-            const bool same_clump = ci >= 0 && lv.iclump[p] == ci;
-            out_row[m_row] = j;
-            m_row += (dx * dx + dy * dy + dz * dz < cut * cut) & (j > above) & !same_clump;
-          }
+    for (int li = 0; li < nl; ++li) {
+      const Level& own = levels[li];
+      const long ni = static_cast<long>(own.item.size());
+      const long p_begin = ni * tid / nt, p_end = ni * (tid + 1) / nt;
+      for (long pi = p_begin; pi < p_end; ++pi) {
+        const int i = own.item[pi];
+        int m_row = 0;
+        const Vec3 xi = x[i];
+        const double ri = r[i];
+        const int ci = clump[i];
+        // Candidates of items [p0, p1) of level lv: branch-free, the row grown beforehand to
+        // hold them all. Everything in locals: through the captured references, each store
+        // into the row might have changed the count and the arrays' pointers, and the loop
+        // reloaded them every candidate (the build cost 1.6x more).
+        auto scan = [&](const Level& lv) {
+          return [&](int p0, int p1) {
+            if (static_cast<int>(row.size()) < m_row + p1 - p0) row.resize(2 * (m_row + p1 - p0));
+            int* const out_row = row.data();
+            const double* const px = lv.ix.data();
+            const double* const py = lv.iy.data();
+            const double* const pz = lv.iz.data();
+            const double* const pr = lv.ir.data();
+            const int* const pc = lv.iclump.data();
+            const int* const pitem = lv.item.data();
+            const double x0 = xi.x, y0 = xi.y, z0 = xi.z, r0 = ri, sk = skin;
+            const int own_clump = ci;
+            int m = m_row;
+            for (int p = p0; p < p1; ++p) {
+              const double dx = x0 - px[p], dy = y0 - py[p], dz = z0 - pz[p];
+              const double cut = r0 + pr[p] + sk;
+              const bool same_clump = own_clump >= 0 && pc[p] == own_clump;
+              out_row[m] = pitem[p];
+              m += (dx * dx + dy * dy + dz * dz < cut * cut) & !same_clump;
+            }
+            m_row = m;
+          };
         };
-      };
-      // Its own level (partners of higher index; the level's cells are wide enough that the
-      // 27 around its cell hold them all), then every smaller level.
-      levels[li].ForAround(member_pos[i], scan(levels[li], i));
-      for (int m = 0; m < li; ++m) {
-        const Level& lv = levels[m];
-        const double reach = ri + lv.r_max + skin;
-        lv.ForCells(lv.CellOf({xi.x - reach, xi.y - reach, xi.z - reach}),
-                    lv.CellOf({xi.x + reach, xi.y + reach, xi.z + reach}), scan(lv, -1));
+        // Its own cell's later items, the forward half-shell (the level's cells are wide
+        // enough that the cells around hold every partner), then every smaller level.
+        const int cell = own.item_cell[pi];
+        scan(own)(static_cast<int>(pi) + 1, own.cell_start[cell + 1]);
+        own.ForForward(cell, scan(own));
+        for (int m = 0; m < li; ++m) {
+          const Level& lv = levels[m];
+          const double reach = ri + lv.r_max + skin;
+          lv.ForCells(lv.CellOf({xi.x - reach, xi.y - reach, xi.z - reach}),
+                      lv.CellOf({xi.x + reach, xi.y + reach, xi.z + reach}), scan(lv));
+        }
+        std::sort(row.begin(), row.begin() + m_row);
+        counts[i] = m_row;
+        row_thread[i] = tid;
+        row_at[i] = static_cast<long>(mine.size());
+        mine.insert(mine.end(), row.begin(), row.begin() + m_row);
       }
-      std::sort(row.begin(), row.begin() + m_row);
-      counts[i] = m_row;
-      mine.insert(mine.end(), row.begin(), row.begin() + m_row);
     }
   }
-  AssembleList(part_other, counts, with_rolling, old, out);
+  out->start.assign(n + 1, 0);
+  for (int i = 0; i < n; ++i) out->start[i + 1] = out->start[i] + counts[i];
+  out->other.resize(out->start[n]);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (int i = 0; i < n; ++i)
+    std::copy_n(part_other[row_thread[i]].data() + row_at[i], counts[i],
+                out->other.data() + out->start[i]);
+  InitHistory(with_rolling, threads, old, out, /*symmetric=*/true);
 }
 
 void AssembleList(const std::vector<std::vector<int>>& parts, const std::vector<int>& counts,
@@ -311,7 +369,8 @@ void AssembleList(const std::vector<std::vector<int>>& parts, const std::vector<
   out->other.clear();
   out->other.reserve(out->start[n]);
   for (const auto& p : parts) out->other.insert(out->other.end(), p.begin(), p.end());
-  InitHistory(with_rolling, std::max<int>(1, static_cast<int>(parts.size())), old, out);
+  InitHistory(with_rolling, std::max<int>(1, static_cast<int>(parts.size())), old, out,
+              /*symmetric=*/false);
 }
 
 }  // namespace dem

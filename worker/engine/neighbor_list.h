@@ -4,8 +4,10 @@
 // Spheres are split into size levels (radii within a factor 2 share a level); each level has
 // its own grid with cells of 2 r_max + skin, so a 4 mm / 14 mm mixture does not search the
 // large cells for small pairs. A pair is stored once, under its "owner": the sphere of the
-// higher level, or the lower index within a level. Lists hold every pair closer than
-// r_i + r_j + skin; they stay valid until some sphere has moved more than skin/2.
+// higher level, or within a level the sphere whose cell comes first (lexicographically by z,
+// y, x; by index within a cell), so that each search visits half the cells around. Lists hold
+// every pair closer than r_i + r_j + skin; they stay valid until some sphere has moved more
+// than skin/2.
 #ifndef DEMSVC_WORKER_ENGINE_NEIGHBOR_LIST_H_
 #define DEMSVC_WORKER_ENGINE_NEIGHBOR_LIST_H_
 
@@ -39,9 +41,12 @@ void AssembleList(const std::vector<std::vector<int>>& parts, const std::vector<
                   bool with_rolling, const NeighborList& old, NeighborList* out);
 
 // Sizes the histories of `out` for its pairs (zero, inactive), then copies the history of each
-// pair found in `old` (same owner and partner) that was active there. The rows of both lists
-// must be ascending.
-void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out);
+// pair found in `old` that was active there: under the same owner and partner, or, with
+// `symmetric` (sphere-sphere lists, whose pairs may change owner), under the partner's row
+// with the owner as partner (its history then negated). The rows of both lists must be
+// ascending.
+void InitHistory(bool with_rolling, int threads, const NeighborList& old, NeighborList* out,
+                 bool symmetric);
 
 }  // namespace dem
 
