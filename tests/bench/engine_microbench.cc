@@ -86,9 +86,10 @@ void BM_FlumeSphereList(benchmark::State& state) {
   }
   const double skin = 0.5 * *std::min_element(r.begin(), r.end());  // the engine's default
   dem::NeighborList a, c;
+  dem::SphereListScratch scratch;
   long pairs = 0;
   for (auto _ : state) {
-    dem::BuildSphereList(x, r, clump, skin, o.threads, false, c, &a);
+    dem::BuildSphereList(x, r, clump, skin, o.threads, false, c, &a, &scratch);
     std::swap(a, c);
     pairs = static_cast<long>(c.size());
   }

@@ -136,6 +136,7 @@ class Engine {
   // writes the new one over these, reusing their memory (allocating and zeroing fresh lists,
   // page faults included, was 50 of the 225 ms of a 452k-sphere build).
   NeighborList spare_pairs, spare_wall_pairs;
+  SphereListScratch list_scratch;  // BuildSphereList's grids and buffers, reused
   std::vector<int> wall_rows;  // spheres with a non-empty wall_pairs row, ascending
   std::vector<Vec3> x_at_build;
   std::vector<double> build_r;  // radii in sphere order, scratch of Rebuild

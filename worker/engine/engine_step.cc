@@ -132,7 +132,8 @@ void Engine::Rebuild() {
     r[i] = s.p[i].r;
   }
   std::swap(spare_pairs, pairs);
-  BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs);
+  BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs,
+                  &list_scratch);
   std::swap(spare_wall_pairs, wall_pairs);
   BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
                 spare_wall_pairs, &wall_pairs);

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 
 namespace dem {
 namespace {
@@ -114,10 +115,14 @@ struct Level {
       if (a[q] >= 0) f(cell_start[a[q]], cell_start[a[q] + 1]);
   }
 
+  // Scratch of Bin, kept with the level so that a build reuses the last one's memory.
+  std::vector<Cell> mc;
+  std::vector<int> count, fill;
+
   void Bin(const std::vector<Vec3>& x, const std::vector<double>& r,
            const std::vector<int>& clump) {
     const size_t nm = members.size();
-    std::vector<Cell> mc(nm);
+    mc.resize(nm);
     Cell hi{0, 0, 0};
     for (size_t k = 0; k < nm; ++k) {
       mc[k] = CellOf(x[members[k]]);
@@ -129,7 +134,7 @@ struct Level {
     const double box = extent(lo.x, hi.x) * extent(lo.y, hi.y) * extent(lo.z, hi.z);
     dense = nm > 0 && box <= 8.0 * static_cast<double>(nm) + 4096;
     member_cell.resize(nm);
-    std::vector<int> count;
+    count.clear();
     if (dense) {
       nx = hi.x - lo.x + 1;
       ny = hi.y - lo.y + 1;
@@ -161,7 +166,7 @@ struct Level {
     const size_t nc = count.size();
     cell_start.assign(nc + 1, 0);
     for (size_t c = 0; c < nc; ++c) cell_start[c + 1] = cell_start[c] + count[c];
-    std::vector<int> fill(cell_start.begin(), cell_start.end() - 1);
+    fill.assign(cell_start.begin(), cell_start.end() - 1);
     item.resize(nm);
     item_cell.resize(nm);
     ix.resize(nm);
@@ -244,9 +249,21 @@ void InitHistory(bool with_rolling, int threads, const NeighborList& old, Neighb
   }
 }
 
+struct SphereListScratch::Impl {
+  std::vector<Level> levels;
+  std::vector<std::vector<int>> part_other;
+  std::vector<int> counts, row_thread;
+  std::vector<long> row_at;
+};
+
+SphereListScratch::SphereListScratch() : impl(std::make_unique<Impl>()) {}
+SphereListScratch::~SphereListScratch() = default;
+
 void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                      const std::vector<int>& clump, double skin, int threads, bool with_rolling,
-                     const NeighborList& old, NeighborList* out) {
+                     const NeighborList& old, NeighborList* out, SphereListScratch* scratch) {
+  SphereListScratch local;
+  SphereListScratch::Impl& w = *(scratch != nullptr ? scratch : &local)->impl;
   const int n = static_cast<int>(x.size());
   // Size levels: sort the distinct radii, start a new level when r exceeds twice the level's
   // smallest. A run has a handful of distinct radii (the flume two), so they are collected
@@ -266,7 +283,12 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
   for (double v : radii)
     if (level_min.empty() || v > 2.0 * level_min.back()) level_min.push_back(v);
   const int nl = static_cast<int>(level_min.size());
-  std::vector<Level> levels(nl);
+  std::vector<Level>& levels = w.levels;
+  levels.resize(nl);
+  for (Level& lv : levels) {
+    lv.members.clear();
+    lv.r_max = 0;
+  }
   for (int i = 0; i < n; ++i) {
     const int l =
         static_cast<int>(std::upper_bound(level_min.begin(), level_min.end(), r[i]) -
@@ -285,9 +307,14 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
   // all 27), and owned by that item's sphere; a pair of two levels by the sphere of the higher
   // one, searching the lower level's cells within its reach. Rows land in per-thread buffers
   // and are then put in sphere order.
-  std::vector<std::vector<int>> part_other(threads);
-  std::vector<int> counts(n, 0), row_thread(n, 0);
-  std::vector<long> row_at(n, 0);
+  std::vector<std::vector<int>>& part_other = w.part_other;
+  part_other.resize(threads);
+  std::vector<int>& counts = w.counts;
+  std::vector<int>& row_thread = w.row_thread;
+  std::vector<long>& row_at = w.row_at;
+  counts.assign(n, 0);  // (spheres of no level's items: none; every sphere is one's item)
+  row_thread.resize(n);
+  row_at.resize(n);
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();

@@ -12,6 +12,7 @@
 #define DEMSVC_WORKER_ENGINE_NEIGHBOR_LIST_H_
 
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "worker/engine/hertz_mindlin.h"
@@ -29,11 +30,22 @@ struct NeighborList {
   size_t size() const { return other.size(); }
 };
 
+// BuildSphereList's working storage (cell grids, row buffers), kept between builds so that
+// each reuses the last one's memory instead of allocating (and faulting in) fresh arrays.
+class SphereListScratch {
+ public:
+  SphereListScratch();
+  ~SphereListScratch();
+  struct Impl;
+  std::unique_ptr<Impl> impl;
+};
+
 // Builds the sphere-sphere list; histories of pairs that were active in `old` are kept.
-// `with_rolling` allocates the EPSD torque history.
+// `with_rolling` allocates the EPSD torque history. `scratch` (optional) is reused.
 void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                      const std::vector<int>& clump, double skin, int threads, bool with_rolling,
-                     const NeighborList& old, NeighborList* out);
+                     const NeighborList& old, NeighborList* out,
+                     SphereListScratch* scratch = nullptr);
 
 // Fills `out` from rows built in parallel: `parts[t]` holds the partners of a contiguous run of
 // owners (in owner order across t), `counts[i]` the row length of owner i; then InitHistory.
