@@ -110,10 +110,10 @@ class JobStore {
                                      int64_t now, int64_t duration_ms) = 0;
   // FailedPrecondition "lease lost" unless `lease_id` holds the case.
   virtual Status CheckLease(int64_t case_id, const std::string& lease_id) = 0;
-  // Records an artifact if `lease_id` still holds the case, running `place` (which puts the
-  // file under its name) inside the same transaction and lock: no lease can change between
-  // the check and the file's arrival, so a stale uploader never replaces the holder's file.
-  // A failing `place` records nothing.
+  // Records an artifact if `lease_id` still holds the case, then runs `place` (which puts the
+  // file under its name) under the same lock, once the record is committed: no lease can
+  // change between the check and the file's arrival, so a stale uploader never replaces the
+  // holder's file. A failing `place` puts the previous record back (or none).
   virtual Status PutArtifact(int64_t case_id, const std::string& lease_id,
                              const ArtifactRecord& a,
                              const std::function<Status()>& place) = 0;

@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <optional>
 #include <random>
 
 namespace dem::server {
@@ -497,12 +498,38 @@ Status SqliteJobStore::PutArtifact(int64_t case_id, const std::string& lease_id,
     DEM_RETURN_IF_ERROR(st);
     return LeaseLost(case_id);
   }
+  // The record it replaces, to put back if the file cannot be placed.
+  std::optional<ArtifactRecord> before;
+  {
+    Stmt q2(db_, "SELECT size_bytes, sha256 FROM artifacts WHERE case_id = ? AND name = ?");
+    q2.Int(1, case_id).Text(2, a.name);
+    if (q2.Next(&st)) before = ArtifactRecord{a.name, q2.ColInt(0), q2.ColText(1)};
+    DEM_RETURN_IF_ERROR(st);
+  }
   Stmt u(db_,
          "INSERT OR REPLACE INTO artifacts (case_id, name, size_bytes, sha256) VALUES (?, ?, ?, ?)");
   u.Int(1, case_id).Text(2, a.name).Int(3, a.size_bytes).Text(4, a.sha256);
   DEM_RETURN_IF_ERROR(u.Run());
-  if (place) DEM_RETURN_IF_ERROR(place());
-  return txn.Commit();
+  DEM_RETURN_IF_ERROR(txn.Commit());
+  // The file goes into place once its record is durable, still under the lock that every
+  // lease change takes; if it cannot, the record it replaced comes back (a commit that failed
+  // after the rename would have left the new bytes under the old record).
+  if (!place) return Status::Ok();
+  const Status placed = place();
+  if (placed.ok()) return placed;
+  Txn undo(this);
+  DEM_RETURN_IF_ERROR(undo.begin());
+  if (before) {
+    Stmt r(db_, "INSERT OR REPLACE INTO artifacts (case_id, name, size_bytes, sha256) VALUES (?, ?, ?, ?)");
+    r.Int(1, case_id).Text(2, a.name).Int(3, before->size_bytes).Text(4, before->sha256);
+    DEM_RETURN_IF_ERROR(r.Run());
+  } else {
+    Stmt r(db_, "DELETE FROM artifacts WHERE case_id = ? AND name = ?");
+    r.Int(1, case_id).Text(2, a.name);
+    DEM_RETURN_IF_ERROR(r.Run());
+  }
+  DEM_RETURN_IF_ERROR(undo.Commit());
+  return placed;
 }
 
 Result<ArtifactRecord> SqliteJobStore::GetArtifact(int64_t case_id, const std::string& name) {

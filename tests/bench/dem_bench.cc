@@ -20,6 +20,7 @@
 
 #include "tests/bench/column_case.h"
 #include "tests/bench/flume_case.h"
+#include "worker/scenario/flume.h"
 
 namespace {
 
@@ -66,6 +67,9 @@ int FlumeUsage(const char* why) {
                "                 (default the scene's: half the smallest radius)\n"
                "  --cache DIR    where states are kept (default $XDG_CACHE_HOME or\n"
                "                 ~/.cache/demsvc; 'none' disables)\n"
+               "  --set N=V      a flume parameter on top of the preset (dem-worker presets)\n"
+               "  --settle-only  stop at the settled fill: print its settling steps, time, mass\n"
+               "                 in the box, height and bulk density (no timing)\n"
                "  --state FILE   time from this state file (a cached *.after*ms file of any build:\n"
                "                 two builds timed on the same state) instead of the cache\n");
   return 2;
@@ -143,6 +147,16 @@ int Flume(int argc, char** argv) {
     } else if (a == "--cache") {
       if (k + 1 >= argc) return FlumeUsage("--cache needs a folder");
       cache = argv[++k];
+    } else if (a == "--set") {
+      const std::string kv = v;
+      const size_t eq = kv.find('=');
+      double value = 0;
+      if (eq == std::string::npos || eq == 0 || !ParseDouble(kv.c_str() + eq + 1, &value))
+        return FlumeUsage("--set needs NAME=VALUE, e.g. fill_length_factor=2.5");
+      o.spec.overrides.emplace_back(kv.substr(0, eq), value);
+      ++k;
+    } else if (a == "--settle-only") {
+      o.settle_only = true;
     } else if (a == "--state") {
       if (k + 1 >= argc) return FlumeUsage("--state needs a file");
       o.state_file = argv[++k];
@@ -165,6 +179,16 @@ int Flume(int argc, char** argv) {
     return 2;
   }
   dem::Simulation& sim = *b->built.sim;
+  if (o.settle_only) {
+    dem::Result<dem::scenario::FlumeParams> p = o.spec.Params();
+    const dem::scenario::FillPacking f =
+        dem::scenario::MeasureFill(sim.TakeSnapshot(), o.spec, *p);
+    std::printf("# settled fill: %s\n", b->state_file.empty() ? "(not cached)" : b->state_file.c_str());
+    std::printf("settle_steps %ld settle_time_s %.4f mass_in_box_kg %.3f height_m %.4f "
+                "bulk_density_kg_m3 %.1f upslope_end_m %.4f\n",
+                sim.step(), b->t0, f.mass_kg, f.height_m, f.bulk_density_kg_m3, f.upslope_end_m);
+    return 0;
+  }
   std::printf("# case: flume preset=%s slope=%g stone=%g replicate=%d bodies=%d spheres=%d "
               "threads=%ld simd=%s (%d lanes) dt=%.4g s\n",
               o.spec.preset.c_str(), o.spec.slope_deg, o.spec.stone_pct, o.spec.replicate,

@@ -109,7 +109,7 @@ Result<FlumeBench> PrepareFlume(const FlumeBenchOptions& o) {
   std::snprintf(after_ms, sizeof after_ms, ".after%.0fms", 1000 * o.after);
   const std::string settled = base + ".settled", after = base + after_ms;
   std::error_code ec;
-  if (cache && fs::exists(after, ec)) {
+  if (cache && !o.settle_only && fs::exists(after, ec)) {
     DEM_RETURN_IF_ERROR(LoadState(&b, after));
     b.state_file = after;
     return b;
@@ -135,6 +135,11 @@ Result<FlumeBench> PrepareFlume(const FlumeBenchOptions& o) {
     b.t0 = sim.time();
     fs::remove_all(ro.out_dir, ec);
     if (cache) DEM_RETURN_IF_ERROR(SaveState(sim, settled, key, b.t0));
+  }
+  if (o.settle_only) {
+    b.prepare_seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    b.state_file = cache ? settled : std::string();
+    return b;
   }
   if (o.verbose)
     std::fprintf(stderr, "# settled at engine t = %.4f s (step %ld); running to %.3g s after the gate\n",

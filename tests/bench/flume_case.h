@@ -24,6 +24,7 @@ struct FlumeBenchOptions {
   // the bench then builds the case's scene and loads it, whatever build made it.
   std::string state_file;
   bool verbose = true;
+  bool settle_only = false;  // stop when the gate opens (the settled fill)
 };
 
 struct FlumeBench {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -216,6 +217,66 @@ TEST(SinkTest, ACheckpointAfterRemovalsContinuesBitForBit) {
   ASSERT_TRUE(other.Initialize().ok());
   EXPECT_FALSE(other.LoadCheckpoint(path).ok());
   std::remove(path.c_str());
+}
+
+// A corrupt body count cannot switch the checks off: 2^63 read as a long is negative, which
+// the reader takes for "any length".
+TEST(SinkTest, ACheckpointWithACorruptBodyCountIsRefused) {
+  const std::string good = ::testing::TempDir() + "/sink_good.bin",
+                    bad = ::testing::TempDir() + "/sink_bad.bin";
+  Scene a = Build(1, true);
+  a.sim->Run(100);
+  ASSERT_TRUE(a.sim->SaveCheckpoint(good).ok());
+  for (uint64_t nb : {uint64_t{1} << 63, uint64_t{32}, uint64_t{0}}) {
+    std::string bytes = ReadFile(good);
+    std::memcpy(&bytes[8 + 4 * 8], &nb, sizeof nb);
+    std::ofstream(bad, std::ios::binary) << bytes;
+    Scene b = Build(1, true);
+    EXPECT_FALSE(b.sim->LoadCheckpoint(bad).ok()) << nb;
+    EXPECT_EQ(b.sim->num_bodies(), 31);  // untouched
+  }
+  std::remove(good.c_str());
+  std::remove(bad.c_str());
+}
+
+// A body added mid-run has no rows in the lists until the next rebuild; a sink removing
+// something at that step (and a sort) walk the lists by sphere and must see its empty rows.
+TEST(SinkTest, ABodyAddedMidRunThenASinkRemovalAtTheNextStep) {
+  SimulationOptions o;
+  o.threads = 1;
+  o.sort_every = 1;  // the sort and the removal at the same rebuild
+  Simulation sim(o);
+  Material m;
+  const int mat = sim.AddMaterial(m);
+  ClumpTemplate ball;
+  ball.spheres = {{Eigen::Vector3d::Zero(), kR}};
+  const int t = *sim.AddTemplate(ball, mat);
+  for (int k = 0; k < 10; ++k) {
+    BodyInit b;
+    b.template_id = t;
+    b.position = {0.005 * k, 0, 0.5 * kR + 0.004 * (k % 2)};
+    ASSERT_TRUE(sim.AddBody(b).ok());
+  }
+  sim.AddPlane("floor", {0, 0, 0}, {0, 0, 1}, mat);
+  Sink s;
+  s.name = "right";
+  s.point = {0.0425, 0, 0};
+  s.normal = {-1, 0, 0};  // removes x > 0.0425: the last body
+  ASSERT_TRUE(sim.AddSink(s).ok());
+  ASSERT_TRUE(sim.Initialize().ok());
+  sim.Run(3);
+  BodyInit late;
+  late.template_id = t;
+  late.position = {0.01, 0.01, 0.01};
+  ASSERT_TRUE(sim.AddBody(late).ok());
+  sim.Run(kSinkCheckEvery);
+  EXPECT_EQ(sim.num_bodies(), 10);
+  EXPECT_EQ(sim.bodies_added(), 11);
+  ASSERT_EQ(sim.removed().size(), 1u);
+  EXPECT_EQ(sim.removed()[0].bodies, 1);
+  bool late_present = false;
+  for (const BodyState& b : sim.TakeSnapshot().bodies) late_present |= b.id == 10;
+  EXPECT_TRUE(late_present);
 }
 
 // A version 4 checkpoint (before sinks: no body count in the header, no ids or removals at

@@ -118,6 +118,22 @@ TEST_F(ArtifactTest, AFailingPlaceRecordsNothing) {
   EXPECT_TRUE(store_->ListArtifacts(id_)->empty());
 }
 
+// A file that cannot be put in place leaves the record it would have replaced.
+TEST_F(ArtifactTest, AFailingPlaceKeepsTheRecordItWouldReplace) {
+  auto l = store_->LeaseNext("a", 0, 1000);
+  ASSERT_TRUE(l.ok() && l->has_value());
+  ASSERT_TRUE(Upload((*l)->lease_id, "x.csv", "first").ok());
+  const ArtifactRecord before = *store_->GetArtifact(id_, "x.csv");
+  const Status st = store_->PutArtifact(id_, (*l)->lease_id, {"x.csv", 6, "11"},
+                                        [] { return Status::IoError("rename failed"); });
+  EXPECT_EQ(st.code(), Status::Code::kIoError);
+  const ArtifactRecord after = *store_->GetArtifact(id_, "x.csv");
+  EXPECT_EQ(after.size_bytes, before.size_bytes);
+  EXPECT_EQ(after.sha256, before.sha256);
+  Status dl;
+  EXPECT_EQ(Download("x.csv", &dl), "first");
+}
+
 // Files in the case folder that no upload recorded (a failed upload's leftover, a planted
 // symlink) are not served; nor is a recorded file whose size on disk is not the recorded one.
 TEST_F(ArtifactTest, OnlyRecordedRegularFilesOfTheRecordedSizeAreServed) {

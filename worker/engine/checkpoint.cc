@@ -1,7 +1,9 @@
 // Engine checkpoints: a binary dump of the complete dynamic state. Restoring it into an engine
 // built by the same set-up calls continues the run bit for bit: forces of the last step, the
 // neighbour lists (their order fixes the summation order) and every contact history are saved.
+#include <array>
 #include <cerrno>
+#include <cstddef>
 #include <climits>
 #include <limits>
 #include <cstdint>
@@ -58,25 +60,72 @@ bool GetList(ByteReader& r, NeighborList& l, long owners, long partners) {
   return true;
 }
 
-// The loops index the sphere, clump and body arrays with each other unchecked: a file that
-// does not tie them together is refused.
+// Bodies as three int32s each (clump flag, index, template): BodyRef's own bytes hold padding
+// and a bool, which a corrupt file could fill with a value no bool has. Version 4 files hold
+// the raw struct, decoded field by field.
+std::vector<std::array<int32_t, 3>> PackBodies(const std::vector<BodyRef>& v) {
+  std::vector<std::array<int32_t, 3>> out(v.size());
+  for (size_t b = 0; b < v.size(); ++b) out[b] = {v[b].clump ? 1 : 0, v[b].index, v[b].template_id};
+  return out;
+}
+void UnpackBodies(const std::vector<std::array<int32_t, 3>>& in, std::vector<BodyRef>* v) {
+  v->resize(in.size());
+  for (size_t b = 0; b < in.size(); ++b) {
+    (*v)[b].clump = in[b][0] != 0;
+    (*v)[b].index = in[b][1];
+    (*v)[b].template_id = in[b][2];
+  }
+}
+using RawBodyRef = std::array<unsigned char, sizeof(BodyRef)>;
+void UnpackRawBodies(const std::vector<RawBodyRef>& in, std::vector<BodyRef>* v) {
+  v->resize(in.size());
+  for (size_t b = 0; b < in.size(); ++b) {
+    (*v)[b].clump = in[b][offsetof(BodyRef, clump)] != 0;
+    std::memcpy(&(*v)[b].index, in[b].data() + offsetof(BodyRef, index), sizeof(int));
+    std::memcpy(&(*v)[b].template_id, in[b].data() + offsetof(BodyRef, template_id), sizeof(int));
+  }
+}
+
+// The loops index the sphere, clump and body arrays with each other, and the tables with a
+// sphere's material, group and species, unchecked: a file that does not tie them together is
+// refused. Each body names its spheres (a free sphere, or a clump's run of them), each sphere
+// and clump belongs to exactly one body, and their back references agree.
 bool ConsistentBodies(const Engine& e, int64_t next_id) {
   const long n = static_cast<long>(e.s.size()), m = static_cast<long>(e.c.size());
   const long nb = static_cast<long>(e.bodies.size());
-  if (next_id < nb || next_id > INT32_MAX) return false;
-  for (long i = 0; i < n; ++i) {
-    if (e.s.clump[i] < -1 || e.s.clump[i] >= m || e.s.body[i] < 0 || e.s.body[i] >= nb)
+  if (next_id < nb || next_id > INT32_MAX || static_cast<long>(e.body_id.size()) != nb)
+    return false;
+  std::vector<uint8_t> sphere_seen(n, 0), clump_seen(m, 0);
+  for (long b = 0; b < nb; ++b) {
+    const BodyRef& ref = e.bodies[b];
+    if (ref.template_id < 0 || ref.template_id >= static_cast<int>(e.templates.size()))
       return false;
-  }
-  for (long k = 0; k < m; ++k) {
+    if (!ref.clump) {
+      const long i = ref.index;
+      if (i < 0 || i >= n || sphere_seen[i] || e.s.clump[i] != -1 || e.s.body[i] != b)
+        return false;
+      sphere_seen[i] = 1;
+      continue;
+    }
+    const long k = ref.index;
+    if (k < 0 || k >= m || clump_seen[k] || e.c.body[k] != b) return false;
+    clump_seen[k] = 1;
     const long s0 = e.c.first_sphere[k], ns = e.c.num_spheres[k];
-    if (s0 < 0 || ns < 1 || s0 + ns > n || e.c.body[k] < 0 || e.c.body[k] >= nb) return false;
+    if (s0 < 0 || ns < 1 || ns > n || s0 > n - ns) return false;
+    for (long i = s0; i < s0 + ns; ++i) {
+      if (sphere_seen[i] || e.s.clump[i] != k || e.s.body[i] != b) return false;
+      sphere_seen[i] = 1;
+    }
   }
-  for (const BodyRef& b : e.bodies) {
-    if (b.index < 0 || b.index >= (b.clump ? m : n) || b.template_id < 0 ||
-        b.template_id >= static_cast<int>(e.templates.size()))
+  for (long i = 0; i < n; ++i) {
+    const SphereKin& kin = e.s.k[i];
+    if (!sphere_seen[i] || kin.mat < 0 || kin.mat >= e.num_mat || kin.group < 0 ||
+        kin.group >= static_cast<int>(e.group_index.size()) || e.group_index[kin.group] < 0 ||
+        kin.species < -1 || kin.species >= e.num_species)
       return false;
   }
+  for (long k = 0; k < m; ++k)
+    if (!clump_seen[k]) return false;
   for (long b = 0; b < nb; ++b)
     if (e.body_id[b] < 0 || e.body_id[b] >= next_id) return false;
   for (const SinkCount& sc : e.removed)
@@ -117,7 +166,7 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   w.PutVec(s.clump);
   w.PutVec(s.body);
   w.PutVec(s.body_offset);
-  w.PutVec(bodies);
+  w.PutVec(PackBodies(bodies));
   w.PutVec(c.first_sphere);
   w.PutVec(c.num_spheres);  // clumps are sorted with their spheres
   w.PutVec(c.body);
@@ -177,7 +226,8 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   // caller, who adds them again before loading).
   const bool fewer_ok = !v4 && next_id == next_body_id && ns <= s.size() && nc <= c.size() &&
                         nb <= bodies.size();
-  if (!(fewer_ok || (ns == s.size() && nc == c.size() && next_id == next_body_id)) ||
+  if (!(fewer_ok || (ns == s.size() && nc == c.size() && nb == bodies.size() &&
+                     next_id == next_body_id)) ||
       nw != walls.size() || np != prims.size()) {
     std::fclose(f);
     return Status::InvalidArgument(
@@ -216,7 +266,15 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   r.GetVec(s.clump, n);
   r.GetVec(s.body, n);
   r.GetVec(s.body_offset, n);
-  r.GetVec(bodies, num_bodies);
+  if (v4) {
+    std::vector<RawBodyRef> raw;
+    r.GetVec(raw, num_bodies);
+    UnpackRawBodies(raw, &bodies);
+  } else {
+    std::vector<std::array<int32_t, 3>> packed;
+    r.GetVec(packed, num_bodies);
+    UnpackBodies(packed, &bodies);
+  }
   r.GetVec(c.first_sphere, m);
   r.GetVec(c.num_spheres, m);
   r.GetVec(c.body, m);

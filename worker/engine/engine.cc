@@ -132,8 +132,12 @@ Result<int> Engine::AddBody(const BodyInit& b) {
   const int id = next_body_id++;
   body_id.push_back(id);
   if (initialized) {
-    // Keep the lists consistent: a body added mid-run forces a rebuild on the next step.
+    // Keep the lists consistent: a body added mid-run forces a rebuild on the next step, and
+    // its spheres get empty rows until then (a sort or a sink's removal before that rebuild
+    // walks the lists by sphere; the rebuild keeps every history of them).
     x_at_build.back() = {std::numeric_limits<double>::infinity(), 0, 0};
+    for (NeighborList* l : {&pairs, &wall_pairs})
+      while (!l->start.empty() && l->start.size() < s.size() + 1) l->start.push_back(l->start.back());
     if (group_index.size() <= static_cast<size_t>(std::max(0, b.group)) ||
         group_index[b.group] < 0) {
       initialized = false;

@@ -181,9 +181,12 @@ class Engine {
   void Rebuild();
   void IndexWallRows();  // wall_rows from wall_pairs
   void BalanceThreads();
-  // Re-orders bodies and spheres along a Morton curve (sphere_order.cc); the neighbour lists
-  // are left for the next Rebuild to rebuild, histories kept.
-  void SortSpheres();
+  // Re-orders bodies and spheres along a Morton curve (sphere_order.cc), with `remove_sunk`
+  // dropping the bodies sinks hold in the same pass; the neighbour lists are left for the next
+  // Rebuild to rebuild, histories kept.
+  void SortSpheres(bool remove_sunk = false);
+  // Counts body b in `removed` and returns true if a sink holds it.
+  bool TallyIfSunk(int b);
   // True when some body's centre of mass is inside a sink.
   bool AnyBodyInSinks() const;
   // Removes the bodies inside sinks (counted in `removed`); the lists are left for the next

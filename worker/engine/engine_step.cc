@@ -90,8 +90,11 @@ void Engine::Step() {
   const bool sink_due = !sinks.empty() && step % kSinkCheckEvery == 0 && AnyBodyInSinks();
   if (sink_due || NeedsRebuild()) {
     const Clock::time_point r0 = Clock::now();
-    if (!sinks.empty()) RemoveSunkBodies();
-    if (opt.sort_every > 0 && step - last_sort_step >= opt.sort_every) SortSpheres();
+    if (opt.sort_every > 0 && step - last_sort_step >= opt.sort_every) {
+      SortSpheres(/*remove_sunk=*/!sinks.empty());
+    } else if (!sinks.empty()) {
+      RemoveSunkBodies();
+    }
     Rebuild();
     times.rebuild += Seconds(Clock::now() - r0);
   }

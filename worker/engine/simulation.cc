@@ -178,6 +178,7 @@ long Simulation::step() const { return engine_->step; }
 double Simulation::time_step() const { return engine_->dt; }
 double Simulation::rayleigh_time() const { return engine_->t_rayleigh; }
 int Simulation::num_bodies() const { return static_cast<int>(engine_->bodies.size()); }
+int Simulation::bodies_added() const { return engine_->next_body_id; }
 int Simulation::num_spheres() const { return static_cast<int>(engine_->s.size()); }
 int Simulation::num_contacts() const { return engine_->last_contacts; }
 SimdLevel Simulation::simd_level() const { return engine_->simd; }

@@ -149,6 +149,7 @@ class Simulation {
   double time_step() const;
   double rayleigh_time() const;  // of the smallest sphere, s
   int num_bodies() const;        // bodies present (added, less those sinks removed)
+  int bodies_added() const;      // bodies ever added (ids run from 0 to this)
   int num_spheres() const;
   int num_contacts() const;      // sphere-sphere contacts with overlap at the last step
   SimdLevel simd_level() const;  // the contact kernel's width in use (after Initialize)

@@ -114,7 +114,7 @@ NeighborList RemapWallPairs(const NeighborList& list, const std::vector<int>& ol
 
 }  // namespace
 
-void Engine::SortSpheres() {
+void Engine::SortSpheres(bool remove_sunk) {
   const int nb = static_cast<int>(bodies.size());
   if (nb == 0) return;
   // Cells of the size used by the neighbour grid of the largest spheres, over the bounding box.
@@ -139,11 +139,17 @@ void Engine::SortSpheres() {
   std::iota(order.begin(), order.end(), 0);
   std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
 
+  // Bodies a sink holds go in the same pass (one Reorder: a second would store every kept
+  // pair twice, under both ends of both).
+  std::vector<uint8_t> gone(nb, 0);
+  if (remove_sunk)
+    for (int b = 0; b < nb; ++b) gone[b] = TallyIfSunk(b) ? 1 : 0;
   std::vector<int> old_of;        // new sphere index -> old
   std::vector<int> clump_old_of;  // new clump index -> old
   old_of.reserve(s.size());
   clump_old_of.reserve(c.size());
   for (int b : order) {
+    if (gone[b]) continue;
     const BodyRef& ref = bodies[b];
     if (!ref.clump) {
       old_of.push_back(ref.index);
@@ -154,8 +160,10 @@ void Engine::SortSpheres() {
     }
   }
   // Bodies keep their numbering (and so the order of snapshots and statistics).
-  std::vector<int> body_old_of(nb);
-  std::iota(body_old_of.begin(), body_old_of.end(), 0);
+  std::vector<int> body_old_of;
+  body_old_of.reserve(nb);
+  for (int b = 0; b < nb; ++b)
+    if (!gone[b]) body_old_of.push_back(b);
   Reorder(old_of, clump_old_of, body_old_of);
   last_sort_step = step;
 }
@@ -186,27 +194,31 @@ bool Engine::AnyBodyInSinks() const {
   return false;
 }
 
+bool Engine::TallyIfSunk(int b) {
+  const BodyRef& ref = bodies[b];
+  const int k = SinkOf(sinks, ref.clump ? c.x[ref.index] : s.p[ref.index].x);
+  if (k < 0) return false;
+  const int g = ref.clump ? s.k[c.first_sphere[ref.index]].group : s.k[ref.index].group;
+  const double m = ref.clump ? c.mass[ref.index] : s.mass[ref.index];
+  auto it = std::lower_bound(removed.begin(), removed.end(), std::make_pair(k, g),
+                             [](const SinkCount& a, std::pair<int, int> key) {
+                               return std::make_pair(a.sink, a.group) < key;
+                             });
+  if (it == removed.end() || it->sink != k || it->group != g)
+    it = removed.insert(it, SinkCount{k, g, 0, 0.0});
+  ++it->bodies;
+  it->mass += m;
+  return true;
+}
+
 void Engine::RemoveSunkBodies() {
   std::vector<int> old_of, clump_old_of, body_old_of;
   old_of.reserve(s.size());
   clump_old_of.reserve(c.size());
   body_old_of.reserve(bodies.size());
   for (size_t b = 0; b < bodies.size(); ++b) {
+    if (TallyIfSunk(static_cast<int>(b))) continue;
     const BodyRef& ref = bodies[b];
-    const int k = SinkOf(sinks, ref.clump ? c.x[ref.index] : s.p[ref.index].x);
-    if (k >= 0) {
-      const int g = ref.clump ? s.k[c.first_sphere[ref.index]].group : s.k[ref.index].group;
-      const double m = ref.clump ? c.mass[ref.index] : s.mass[ref.index];
-      auto it = std::lower_bound(removed.begin(), removed.end(), std::make_pair(k, g),
-                                 [](const SinkCount& a, std::pair<int, int> key) {
-                                   return std::make_pair(a.sink, a.group) < key;
-                                 });
-      if (it == removed.end() || it->sink != k || it->group != g)
-        it = removed.insert(it, SinkCount{k, g, 0, 0.0});
-      ++it->bodies;
-      it->mass += m;
-      continue;
-    }
     body_old_of.push_back(static_cast<int>(b));
     if (!ref.clump) {
       old_of.push_back(ref.index);

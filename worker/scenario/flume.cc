@@ -1,6 +1,8 @@
 #include "worker/scenario/flume.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <mutex>
 
@@ -260,6 +262,38 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   sc.outputs.snapshot_interval = p.snapshot_interval_s;
   sc.outputs.plane_half_size = 1.0;
   return fs;
+}
+
+FillPacking MeasureFill(const Snapshot& snap, const CaseSpec& c, const FlumeParams& p) {
+  const double th = c.slope_deg * M_PI / 180.0;
+  const Eigen::Vector3d top(0, -p.chute_length_m * std::cos(th), p.chute_length_m * std::sin(th));
+  const Eigen::Vector3d down(0, std::cos(th), -std::sin(th)), normal(0, std::sin(th), std::cos(th));
+  const double cell = 2 * p.coarse_diameter_m, W = p.chute_width_m, l = p.box_length_m;
+  const int ns = std::max(1, static_cast<int>(std::round(l / cell)));
+  const int nx = std::max(1, static_cast<int>(std::round(W / cell)));
+  std::vector<double> height(static_cast<size_t>(ns) * nx, 0.0);
+  FillPacking f;
+  f.upslope_end_m = std::numeric_limits<double>::infinity();
+  for (const SphereState& sp : snap.spheres) {
+    const Eigen::Vector3d d = sp.position - top;
+    const double s = d.dot(down), n = d.dot(normal), x = sp.position.x();
+    f.upslope_end_m = std::min(f.upslope_end_m, s - sp.radius);
+    if (s < 0 || s >= l || std::abs(x) > 0.5 * W) continue;
+    const int is = std::min(ns - 1, static_cast<int>(s / l * ns));
+    const int ix = std::clamp(static_cast<int>((x + 0.5 * W) / W * nx), 0, nx - 1);
+    double& h = height[static_cast<size_t>(is) * nx + ix];
+    h = std::max(h, n + sp.radius);
+  }
+  for (const BodyState& b : snap.bodies) {
+    const double s = (b.position - top).dot(down);
+    if (s >= 0 && s < l) f.mass_kg += b.mass;
+  }
+  double sum = 0;
+  for (double h : height) sum += h;
+  f.height_m = sum / static_cast<double>(height.size());
+  const double volume = sum * (l / ns) * (W / nx);
+  f.bulk_density_kg_m3 = volume > 0 ? f.mass_kg / volume : 0;
+  return f;
 }
 
 Result<CostEstimate> EstimateCost(const CaseSpec& c, const FlumeParams& p) {

@@ -22,6 +22,7 @@
 #define DEMSVC_WORKER_SCENARIO_FLUME_H_
 
 #include "worker/engine/clump.h"
+#include "worker/engine/snapshot.h"
 #include "worker/engine/status.h"
 #include "worker/scenario/case_spec.h"
 #include "worker/scenario/flume_params.h"
@@ -53,6 +54,18 @@ struct FlumeScene {
 
 // The scene of one case (the packing seed from the case).
 Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p);
+
+// The settled fill in the material box (s in [0, box_length], the whole width), from a
+// snapshot taken before the gate opens, in the chute frame: the box floor is cut into square
+// cells of two coarse diameters; a cell's height is the highest sphere top (above the floor)
+// of the spheres whose centres lie over it.
+struct FillPacking {
+  double mass_kg = 0;              // bodies whose centre of mass is in the box
+  double height_m = 0;             // mean cell height
+  double bulk_density_kg_m3 = 0;   // mass_kg / sum of cell area x cell height
+  double upslope_end_m = 0;        // smallest s of any sphere (< 0: the fill reaches above the box)
+};
+FillPacking MeasureFill(const Snapshot& snap, const CaseSpec& c, const FlumeParams& p);
 
 // Rough cost of a case: spheres, time step, steps (settle + run cap) and sphere-steps.
 struct CostEstimate {

@@ -346,6 +346,9 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     resumed = std::move(*st);
   }
   RunSummary summary;
+  // As the scene built them: a resumed run's checkpoint may hold fewer (sinks).
+  summary.bodies = sim.num_bodies();
+  summary.spheres = sim.num_spheres();
   ResumeState rs;  // where the run stands, for resume points
   if (resumed) {
     rs = *resumed;
@@ -376,8 +379,6 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
 
   summary.time_step = sim.time_step();
   summary.rayleigh_time = sim.rayleigh_time();
-  summary.bodies = sim.num_bodies();
-  summary.spheres = sim.num_spheres();
   const double dt = sim.time_step();
   ProgressMeter meter(options.progress, o.progress_interval, sim, options.on_progress);
   if (options.progress != nullptr) {

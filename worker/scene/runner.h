@@ -77,8 +77,8 @@ struct RunSummary {
   double wall_time = 0;       // s, both stages
   double time_step = 0;       // s
   double rayleigh_time = 0;   // s
-  int bodies = 0;
-  int spheres = 0;
+  int bodies = 0;             // bodies the scene inserted
+  int spheres = 0;            // their spheres
   int snapshots = 0;
   long neighbor_builds = 0;   // neighbour-list rebuilds, both stages
   double final_kinetic_energy = 0;  // J

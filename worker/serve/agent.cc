@@ -18,6 +18,7 @@
 #include <random>
 #include <set>
 #include <sstream>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -39,6 +40,7 @@ constexpr size_t kMaxResumable = 1000;
 // How often the worker asks demd which of its case folders belong to finished cases.
 constexpr int kFinishedCheckS = 600;
 constexpr int kFinishedRetryS = 60;  // after demd did not answer
+constexpr int kMaxLostUploads = 3;   // uploads of one file that did not arrive whole
 
 // "c-N", N a positive decimal without sign or leading zeros: the form demd gives case ids.
 bool CanonicalCaseId(const std::string& name) {
@@ -113,14 +115,19 @@ bool AuthError(const grpc::Status& s) {
 // RunCase with any exception turned into a failure of the case, so that a case the checks
 // missed fails with its cause recorded instead of taking the worker down on every lease (a
 // std::length_error from a count past every limit did, and the case then ended as "lease
-// expired"). Running out of memory may be the worker's trouble (Internal: the case is retried
-// within its attempts); anything else is the case's (InvalidArgument: it fails for good).
+// expired"). Running out of memory and system errors (files, threads) may be the worker's
+// trouble (Internal: the case is retried within its attempts); anything else is the case's
+// (InvalidArgument: it fails for good). An exception inside one of the engine's OpenMP
+// regions cannot reach here: it still terminates the worker (out of memory while building a
+// neighbour list, say).
 Result<scenario::CaseResult> RunCaseCatching(const scenario::CaseSpec& spec,
                                              const scenario::CaseRunOptions& ro) {
   try {
     return scenario::RunCase(spec, ro);
   } catch (const std::bad_alloc&) {
     return Status::Internal("out of memory while running the case");
+  } catch (const std::system_error& e) {  // files, threads, streams: the worker's machine
+    return Status::Internal(std::string("the case stopped on a system error: ") + e.what());
   } catch (const std::exception& e) {
     return Status::InvalidArgument(std::string("the case could not be run: ") + e.what());
   }
@@ -231,13 +238,15 @@ grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) 
   std::sort(files.begin(), files.end());
   for (const fs::path& f : files) {
     const std::string name = fs::relative(f, dir).string();
-    // Size and digest first, announced in the first chunk, so that demd refuses an upload
-    // that did not arrive whole; its reply is checked against them too.
-    const Result<FileDigest> digest = DigestFile(f.string());
-    if (!digest.ok())
-      return {grpc::StatusCode::INTERNAL, "upload: " + digest.status().message()};
+    int lost = 0;  // uploads that did not arrive whole
     grpc::Status s = WithRetry(
         [&]() -> grpc::Status {
+          // Size and digest first (each attempt: the file is read again), announced in the
+          // first chunk, so that demd refuses an upload that did not arrive whole; its reply
+          // is checked against them too.
+          const Result<FileDigest> digest = DigestFile(f.string());
+          if (!digest.ok())
+            return {grpc::StatusCode::ABORTED, "upload: " + digest.status().message()};
           grpc::ClientContext ctx;
           Context(&ctx, 600);
           v1::UploadReply reply;
@@ -266,6 +275,10 @@ grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) 
                   name + ": demd stored " + std::to_string(reply.size_bytes()) + " bytes, SHA-256 " +
                       reply.sha256() + "; sent " + std::to_string(digest->size) + ", " +
                       digest->sha256};
+          // A few tries, then the case goes back to the queue (Aborted is not retried here).
+          if (st.error_code() == grpc::StatusCode::DATA_LOSS && ++lost >= kMaxLostUploads)
+            st = {grpc::StatusCode::ABORTED, st.error_message() + " (" +
+                                                 std::to_string(lost) + " uploads lost; giving up)"};
           return st;
         },
         "upload");
