@@ -32,6 +32,22 @@ TEST(PresetsTest, FourPresetsInOrderAndStandardChangesOnlyG) {
   for (const Preset& preset : p) EXPECT_TRUE(preset.params.Validate().ok()) << preset.name;
 }
 
+TEST(PresetsTest, FillLatticeIsZeroOrOne) {
+  FlumeParams p;
+  EXPECT_TRUE(p.Validate().ok());
+  p.fill_lattice = 1;
+  EXPECT_TRUE(p.Validate().ok());
+  p.fill_lattice = 0.5;
+  const Status st = p.Validate();
+  ASSERT_FALSE(st.ok());
+  EXPECT_NE(st.message().find("fill_lattice must be 0 (at random) or 1 (on a lattice), got 0.5"),
+            std::string::npos)
+      << st.message();
+  p.fill_lattice = 0;
+  p.fill_speed_m_s = -1;
+  EXPECT_NE(p.Validate().message().find("fill_speed_m_s must be in [0, 10]"), std::string::npos);
+}
+
 TEST(PresetsTest, OverrideByNameAndUnknownNameIsNamed) {
   FlumeParams f;
   ASSERT_TRUE(ApplyOverride(&f, "total_mass_kg", 12).ok());

@@ -137,6 +137,8 @@ TEST(SceneTest, BadScenesGiveOneLineErrorsNamingFieldAndRange) {
        "walls[0].normal: must be a non-zero vector"},
       {"\"half_v\": [0, 0.01, 0]", "\"half_v\": [0.01, 0.01, 0]",
        "walls[2].half_v: must be perpendicular to half_u"},
+      {"\"seed\": 3", "\"seed\": 3, \"packing\": \"hexagonal\"",
+       "insertion[0].packing: unknown packing \"hexagonal\" (allowed: random, lattice)"},
       {"\"insertion\": [", "\"sinks\": [{\"type\": \"drain\"}],\n  \"insertion\": [",
        "sinks[0].type: unknown sink type \"drain\" (allowed: half_space, box)"},
       {"\"insertion\": [", "\"sinks\": [{\"name\": \"x\"}],\n  \"insertion\": [",
@@ -283,6 +285,49 @@ TEST(InsertionTest, AMassNeedingMoreBodiesThanALongHoldsIsRefused) {
     EXPECT_NE(b.status().message().find("needs more than 1e8 bodies"), std::string::npos)
         << b.status().message();
   }
+}
+
+// A lattice block: 13,000 balls of 2 mm in the 0.1 m box fill 44 % of it with their bounding
+// spheres, past random sequential insertion's jamming limit (about 38 %), which gives up; on the
+// cubic lattice of pitch 4 mm (a hair more; 24^3 = 13,824 sites in the 96 mm the centres may
+// span) they fit, each at a site, none overlapping; one more than there are sites is refused
+// saying so.
+TEST(InsertionTest, ALatticeBlockFitsWhatRandomInsertionCannot) {
+  const std::string dense = Patch(kBase, "\"count\": 200", "\"count\": 13000, \"max_attempts\": 200");
+  Result<Scene> random = Parse(dense);
+  ASSERT_TRUE(random.ok()) << random.status().message();
+  Result<BuiltScene> rb = BuildSimulation(*random, {.threads = 1});
+  ASSERT_FALSE(rb.ok());
+  EXPECT_NE(rb.status().message().find("after 200 attempts"), std::string::npos);
+
+  Result<Scene> lattice = Parse(Patch(dense, "\"seed\": 3", "\"seed\": 3, \"packing\": \"lattice\""));
+  ASSERT_TRUE(lattice.ok()) << lattice.status().message();
+  EXPECT_TRUE(lattice->insertion[0].lattice);
+  Result<BuiltScene> lb = BuildSimulation(*lattice, {.threads = 1});
+  ASSERT_TRUE(lb.ok()) << lb.status().message();
+  ASSERT_EQ(lb->sim->num_bodies(), 13000);
+  // Sites: 24 per axis, pitch 4 mm (+1e-9 relative), centred in the region.
+  const double pitch = 0.004 * (1 + 1e-9);
+  for (const BodyState& b : lb->sim->TakeSnapshot().bodies) {
+    for (int i = 0; i < 3; ++i) {
+      const double start = (i < 2 ? 0.0 : 0.05) - 11.5 * pitch;
+      const double k = (b.position[i] - start) / pitch;
+      ASSERT_NEAR(k, std::round(k), 1e-6) << "body " << b.id << " axis " << i;
+      ASSERT_GE(std::round(k), 0);
+      ASSERT_LE(std::round(k), 23);
+    }
+  }
+  EXPECT_LE(WorstOverlap(*lb->sim), 1e-15);
+
+  Result<Scene> over = Parse(Patch(Patch(dense, "\"count\": 13000", "\"count\": 13825"), "\"seed\": 3",
+                                   "\"seed\": 3, \"packing\": \"lattice\""));
+  ASSERT_TRUE(over.ok());
+  Result<BuiltScene> ob = BuildSimulation(*over, {.threads = 1});
+  ASSERT_FALSE(ob.ok());
+  EXPECT_NE(ob.status().message().find("could not fit body 13825 of 13825: every site of the "
+                                       "lattice of template \"ball\" (13824) is taken or blocked"),
+            std::string::npos)
+      << ob.status().message();
 }
 
 TEST(InsertionTest, RegionSmallerThanTheBodyIsAnError) {

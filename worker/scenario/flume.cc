@@ -224,6 +224,8 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   fill.seed = c.PackingSeed();
   fill.min_gap = 0.05 * p.fine_diameter_m;
   fill.max_attempts = 20000;
+  fill.lattice = p.fill_lattice == 1;
+  fill.velocity = p.fill_speed_m_s * Eigen::Vector3d(f.down.x, f.down.y, f.down.z);
   sc.insertion.push_back(fill);
   const double mf = fs.shapes.fine_volume * p.density_kg_m3;
   const double mc = fs.shapes.coarse_volume * p.density_kg_m3;
@@ -269,30 +271,43 @@ FillPacking MeasureFill(const Snapshot& snap, const CaseSpec& c, const FlumePara
   const Eigen::Vector3d top(0, -p.chute_length_m * std::cos(th), p.chute_length_m * std::sin(th));
   const Eigen::Vector3d down(0, std::cos(th), -std::sin(th)), normal(0, std::sin(th), std::cos(th));
   const double cell = 2 * p.coarse_diameter_m, W = p.chute_width_m, l = p.box_length_m;
-  const int ns = std::max(1, static_cast<int>(std::round(l / cell)));
-  const int nx = std::max(1, static_cast<int>(std::round(W / cell)));
-  std::vector<double> height(static_cast<size_t>(ns) * nx, 0.0);
   FillPacking f;
   f.upslope_end_m = std::numeric_limits<double>::infinity();
+  for (const SphereState& sp : snap.spheres)
+    f.upslope_end_m = std::min(f.upslope_end_m, (sp.position - top).dot(down) - sp.radius);
+  if (!std::isfinite(f.upslope_end_m)) return f;
+  // Cells along s from the gate up past the fill's upslope end, across the whole width.
+  const int nx = std::max(1, static_cast<int>(std::round(W / cell)));
+  const int ns = std::max(1, static_cast<int>(std::ceil((l - std::min(0.0, f.upslope_end_m)) / cell)));
+  const int ns_box = std::max(1, static_cast<int>(std::round(l / cell)));
+  const double ds_box = l / ns_box;  // the box's cells, from the gate up
+  std::vector<double> height(static_cast<size_t>(ns) * nx, 0.0);
+  auto row_of = [&](double s) { return static_cast<int>(std::floor((l - s) / ds_box)); };
   for (const SphereState& sp : snap.spheres) {
     const Eigen::Vector3d d = sp.position - top;
     const double s = d.dot(down), n = d.dot(normal), x = sp.position.x();
-    f.upslope_end_m = std::min(f.upslope_end_m, s - sp.radius);
-    if (s < 0 || s >= l || std::abs(x) > 0.5 * W) continue;
-    const int is = std::min(ns - 1, static_cast<int>(s / l * ns));
+    if (s >= l || std::abs(x) > 0.5 * W) continue;
+    const int is = std::min(ns - 1, row_of(s));
     const int ix = std::clamp(static_cast<int>((x + 0.5 * W) / W * nx), 0, nx - 1);
     double& h = height[static_cast<size_t>(is) * nx + ix];
     h = std::max(h, n + sp.radius);
   }
+  double in_fill = 0;
   for (const BodyState& b : snap.bodies) {
     const double s = (b.position - top).dot(down);
+    if (s < l) in_fill += b.mass;
     if (s >= 0 && s < l) f.mass_kg += b.mass;
   }
-  double sum = 0;
-  for (double h : height) sum += h;
-  f.height_m = sum / static_cast<double>(height.size());
-  const double volume = sum * (l / ns) * (W / nx);
-  f.bulk_density_kg_m3 = volume > 0 ? f.mass_kg / volume : 0;
+  double box_sum = 0, all_sum = 0;
+  for (int is = 0; is < ns; ++is)
+    for (int ix = 0; ix < nx; ++ix) {
+      const double h = height[static_cast<size_t>(is) * nx + ix];
+      all_sum += h;
+      if (is < ns_box) box_sum += h;
+    }
+  f.height_m = box_sum / (static_cast<double>(ns_box) * nx);
+  const double volume = all_sum * ds_box * (W / nx);
+  f.bulk_density_kg_m3 = volume > 0 ? in_fill / volume : 0;
   return f;
 }
 

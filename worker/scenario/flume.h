@@ -55,14 +55,14 @@ struct FlumeScene {
 // The scene of one case (the packing seed from the case).
 Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p);
 
-// The settled fill in the material box (s in [0, box_length], the whole width), from a
-// snapshot taken before the gate opens, in the chute frame: the box floor is cut into square
-// cells of two coarse diameters; a cell's height is the highest sphere top (above the floor)
-// of the spheres whose centres lie over it.
+// The settled fill, from a snapshot taken before the gate opens, in the chute frame: the floor
+// from the gate up past the fill's upslope end is cut into cells of about two coarse diameters
+// (the box's length in whole cells, across the whole width); a cell's height is the highest
+// sphere top (above the floor) of the spheres whose centres lie over it.
 struct FillPacking {
-  double mass_kg = 0;              // bodies whose centre of mass is in the box
-  double height_m = 0;             // mean cell height
-  double bulk_density_kg_m3 = 0;   // mass_kg / sum of cell area x cell height
+  double mass_kg = 0;              // bodies whose centre of mass is in the box (s in [0, l])
+  double height_m = 0;             // mean height of the box's cells
+  double bulk_density_kg_m3 = 0;   // the fill's mass / the volume under its cells' heights
   double upslope_end_m = 0;        // smallest s of any sphere (< 0: the fill reaches above the box)
 };
 FillPacking MeasureFill(const Snapshot& snap, const CaseSpec& c, const FlumeParams& p);

@@ -40,6 +40,8 @@ constexpr Field kFields[] = {
     {"max_run_time_s", &FlumeParams::max_run_time_s},
     {"sample_interval_s", &FlumeParams::sample_interval_s},
     {"snapshot_interval_s", &FlumeParams::snapshot_interval_s},
+    {"fill_lattice", &FlumeParams::fill_lattice},
+    {"fill_speed_m_s", &FlumeParams::fill_speed_m_s},
 };
 
 std::string Num(double v) {
@@ -128,6 +130,8 @@ Status FlumeParams::Validate() const {
       {"volume_ratio", volume_ratio, 1, 1e6, false, false},
       {"rayleigh_fraction", rayleigh_fraction, 0, 1, true, false},
       {"fill_length_factor", fill_length_factor, 1, 100, false, false},
+      {"fill_lattice", fill_lattice, 0, 1, false, false},
+      {"fill_speed_m_s", fill_speed_m_s, 0, 10, false, false},
       {"settle_max_time_s", settle_max_time_s, 0, 1e4, true, false},
       {"rest_speed_m_s", rest_speed_m_s, 0, 100, true, false},
       {"rest_sustain_s", rest_sustain_s, 0, 1e4, false, false},
@@ -137,6 +141,9 @@ Status FlumeParams::Validate() const {
       {"snapshot_interval_s", snapshot_interval_s, 0, 1e4, false, false},
   };
   for (const Check& c : checks) DEM_RETURN_IF_ERROR(Range(c.name, c.v, c.lo, c.hi, c.lo_open, c.hi_open));
+  if (fill_lattice != 0 && fill_lattice != 1)
+    return Status::InvalidArgument("fill_lattice must be 0 (at random) or 1 (on a lattice), got " +
+                                   Num(fill_lattice));
   if (coarse_diameter_m < fine_diameter_m)
     return Status::InvalidArgument("coarse_diameter_m (" + Num(coarse_diameter_m) +
                                    ") must not be below fine_diameter_m (" +

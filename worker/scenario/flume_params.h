@@ -43,6 +43,14 @@ struct FlumeParams {
   // random loose insertion cannot hold the whole mass in the box itself) and slides down
   // against the gate while it settles; the lid keeps it under box_height_m.
   double fill_length_factor = 3.0;
+  // 1: the fill is inserted at the sites of a cubic lattice per particle kind (bounding
+  // diameter + gap apart, taken in a random order) instead of at uniform random positions: a
+  // denser fill, which fits a shorter channel (fill_length_factor) and so settles sooner.
+  // 0 (default): at random.
+  double fill_lattice = 0;
+  // m/s: the fill is inserted moving down the chute at this speed (0: at rest), so that a
+  // fill inserted near the gate still meets it as one that slid down a longer channel would.
+  double fill_speed_m_s = 0;
   double settle_max_time_s = 3.0;       // settling ends at rest or here
   double rest_speed_m_s = 0.01;         // at rest: RMS body speed below this ...
   double rest_sustain_s = 0.1;          // ... for this long

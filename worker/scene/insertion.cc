@@ -132,6 +132,39 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
     return req.shapes[a].clump->bounding_radius > req.shapes[b].clump->bounding_radius;
   });
   std::mt19937_64 rng(req.seed);
+  // Lattice packing: per shape, the sites of a simple cubic lattice of pitch (bounding
+  // diameter + gap) centred in the region, shuffled; each body takes the next site that is
+  // clear of bodies already placed (bigger ones first, from their own lattice) and of walls.
+  std::vector<std::vector<Eigen::Vector3d>> sites(req.shapes.size());
+  std::vector<size_t> next_site(req.shapes.size(), 0);
+  if (req.lattice) {
+    for (size_t sh = 0; sh < req.shapes.size(); ++sh) {
+      const double r = req.shapes[sh].clump->bounding_radius;
+      // (A hair over the spacing the overlap test asks for: neighbouring sites computed from
+      // `start` would otherwise fall short of it by rounding, and half of them be refused.)
+      const double pitch = (2 * r + req.min_gap) * (1 + 1e-9);
+      long n[3];
+      double start[3];
+      for (int i = 0; i < 3; ++i) {
+        const double span = (req.hi[i] - req.lo[i]) - 2 * (r + req.min_gap);
+        n[i] = span >= 0 ? static_cast<long>(std::floor(span / pitch)) + 1 : 0;
+        start[i] = 0.5 * (req.lo[i] + req.hi[i]) - 0.5 * (n[i] - 1) * pitch;
+      }
+      if (static_cast<double>(n[0]) * n[1] * n[2] > 4e8) {
+        return Status::InvalidArgument(req.name + ": the lattice of template \"" +
+                                       req.shapes[sh].clump->source.name +
+                                       "\" would have more than 4e8 sites");
+      }
+      for (long a = 0; a < n[0]; ++a)
+        for (long b = 0; b < n[1]; ++b)
+          for (long c = 0; c < n[2]; ++c)
+            sites[sh].emplace_back(start[0] + a * pitch, start[1] + b * pitch,
+                                   start[2] + c * pitch);
+      // Fisher-Yates with the block's own generator (std::shuffle's use of it is unspecified).
+      for (size_t k = sites[sh].size(); k > 1; --k)
+        std::swap(sites[sh][k - 1], sites[sh][static_cast<size_t>(Uniform(rng) * k)]);
+    }
+  }
   const char* axis = "xyz";
   std::vector<Eigen::Vector3d> sphere_centers;
   for (size_t n = 0; n < order.size(); ++n) {
@@ -150,9 +183,16 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
     }
     bool placed = false;
     BodyInit body;
-    for (long attempt = 0; attempt < req.max_attempts && !placed; ++attempt) {
+    const int sh = order[n];
+    for (long attempt = 0; !placed && (req.lattice ? next_site[sh] < sites[sh].size()
+                                                     : attempt < req.max_attempts);
+         ++attempt) {
       Eigen::Vector3d x;
-      for (int i = 0; i < 3; ++i) x[i] = lo[i] + (hi[i] - lo[i]) * Uniform(rng);
+      if (req.lattice) {
+        x = sites[sh][next_site[sh]++];
+      } else {
+        for (int i = 0; i < 3; ++i) x[i] = lo[i] + (hi[i] - lo[i]) * Uniform(rng);
+      }
       x = req.origin + req.frame * x;
       const Eigen::Quaterniond q =
           req.random_orientation ? RandomRotation(rng) : Eigen::Quaterniond::Identity();
@@ -167,6 +207,14 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
       body.orientation = q;
       body.velocity = req.velocity;
       placed = true;
+    }
+    if (!placed && req.lattice) {
+      return Status::InvalidArgument(
+          req.name + ": could not fit body " + std::to_string(n + 1) + " of " +
+          std::to_string(order.size()) + ": every site of the lattice of template \"" +
+          clump.source.name + "\" (" + std::to_string(sites[sh].size()) +
+          ") is taken or blocked (placed " + std::to_string(n) +
+          "); enlarge the region or insert fewer bodies");
     }
     if (!placed) {
       return Status::InvalidArgument(

@@ -1,4 +1,5 @@
-// BodyPlacer: random, overlap-free insertion of bodies into axis-aligned regions.
+// BodyPlacer: random, overlap-free insertion of bodies into axis-aligned regions (at uniform
+// random positions, or at lattice sites taken in a random order).
 //
 // Each body's bounding sphere (plus the block's min_gap) must lie inside the region and clear
 // the bounding spheres of every body placed before it (in this block or earlier ones), found
@@ -48,6 +49,10 @@ struct PlacementRequest {
   double min_gap = 0;                                  // m
   long max_attempts = 10000;                           // per body
   bool random_orientation = true;
+  // Positions from a simple cubic lattice per template (pitch: its bounding diameter plus
+  // min_gap, sites in a random order) instead of uniform at random: bounding spheres fill up
+  // to pi/6 of the region against about 0.35 at random (a denser fill settles sooner).
+  bool lattice = false;
 };
 
 struct PlacementReport {

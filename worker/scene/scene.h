@@ -72,6 +72,7 @@ struct InsertionBlock {
   double min_gap = 0;         // m, clearance kept between bounding spheres and to walls
   long max_attempts = 10000;  // random tries per body before giving up
   bool random_orientation = true;
+  bool lattice = false;       // "packing": "lattice" (see PlacementRequest::lattice)
 };
 
 struct SettleStage {

@@ -94,6 +94,7 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids, Bu
     req.min_gap = b.min_gap;
     req.max_attempts = b.max_attempts;
     req.random_orientation = b.random_orientation;
+    req.lattice = b.lattice;
     PlacementReport report;
     DEM_RETURN_IF_ERROR(placer.Place(req, &bodies, &report));
     built->insertion.push_back(report);

@@ -165,7 +165,7 @@ Status ParseComponents(const ObjectReader& r, const Scene& scene, int group, Ins
 Status ParseBlock(const JsonNode& node, const Scene& scene, int index, InsertionBlock* b) {
   DEM_SCENE_OPEN(r, node,
                  {"name", "template", "templates", "count", "mass", "region", "seed", "group",
-                  "velocity", "min_gap", "max_attempts", "random_orientation"});
+                  "velocity", "min_gap", "max_attempts", "random_orientation", "packing"});
   b->name = "insertion[" + std::to_string(index) + "]";
   DEM_RETURN_IF_ERROR(r.String("name", &b->name));
   DEM_RETURN_IF_ERROR(CheckName(r, "name"));
@@ -201,6 +201,12 @@ Status ParseBlock(const JsonNode& node, const Scene& scene, int index, Insertion
     DEM_SCENE_ASSIGN(b->max_attempts, n->Integer(1, 100000000));
   }
   DEM_RETURN_IF_ERROR(r.Bool("random_orientation", &b->random_orientation));
+  if (std::optional<JsonNode> n = r.Get("packing")) {
+    DEM_SCENE_ASSIGN(std::string packing, n->String());
+    if (packing != "random" && packing != "lattice")
+      return n->Error("unknown packing \"" + packing + "\" (allowed: random, lattice)");
+    b->lattice = packing == "lattice";
+  }
   return Status::Ok();
 }
 
