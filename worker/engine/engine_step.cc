@@ -59,8 +59,17 @@ inline void RotateAboutBodyAxis(int k, double h, const Vec3& inv_inertia, Vec3& 
     lb.x = x;
     lb.y = y;
   }
-  const Eigen::Quaterniond dq(ch, k == 0 ? sh : 0.0, k == 1 ? sh : 0.0, k == 2 ? sh : 0.0);
-  q = q * dq;
+  // q <- q * (ch, sh e_k): the product with a quaternion of one imaginary part, written out
+  // (Eigen's general product spends 16 multiplications where 8 give the same bits: the terms
+  // it adds for the zero parts are exact zeros).
+  const double w = q.w(), a = q.x(), b = q.y(), c = q.z();
+  if (k == 0) {
+    q = Eigen::Quaterniond(w * ch - a * sh, a * ch + w * sh, b * ch + c * sh, c * ch - b * sh);
+  } else if (k == 1) {
+    q = Eigen::Quaterniond(w * ch - b * sh, a * ch - c * sh, b * ch + w * sh, c * ch + a * sh);
+  } else {
+    q = Eigen::Quaterniond(w * ch - c * sh, a * ch + b * sh, b * ch - a * sh, c * ch + w * sh);
+  }
 }
 
 inline Vec3 Rotate(const Eigen::Matrix3d& m, Vec3 v) {
