@@ -47,10 +47,16 @@ struct Level {
   std::vector<int> table;
   std::vector<int> around;
   // Items: members by cell.
-  std::vector<int> item;
   std::vector<int> item_cell;     // the cell of each item
-  std::vector<double> ix, iy, iz, ir;
-  std::vector<int> iclump;
+  std::vector<int> item_count;    // BuildSphereList's row length of each item
+  // Each item's coordinates, radius, clump and sphere in one record: the half-shell search
+  // reads a run of items per neighbouring cell, and at 452k spheres those runs lie anywhere in
+  // memory: one cache line per candidate instead of one in each of six arrays.
+  struct Item {
+    double x, y, z, r;
+    int clump, sphere;
+  };
+  std::vector<Item> items;
 
   Cell CellOf(Vec3 p) const {
     return {static_cast<int>(std::floor(p.x * inv_cell)),
@@ -167,23 +173,13 @@ struct Level {
     cell_start.assign(nc + 1, 0);
     for (size_t c = 0; c < nc; ++c) cell_start[c + 1] = cell_start[c] + count[c];
     fill.assign(cell_start.begin(), cell_start.end() - 1);
-    item.resize(nm);
     item_cell.resize(nm);
-    ix.resize(nm);
-    iy.resize(nm);
-    iz.resize(nm);
-    ir.resize(nm);
-    iclump.resize(nm);
+    items.resize(nm);
     for (size_t k = 0; k < nm; ++k) {
       const int pos = fill[member_cell[k]]++;
       const int i = members[k];
-      item[pos] = i;
       item_cell[pos] = member_cell[k];
-      ix[pos] = x[i].x;
-      iy[pos] = x[i].y;
-      iz[pos] = x[i].z;
-      ir[pos] = r[i];
-      iclump[pos] = clump[i];
+      items[pos] = {x[i].x, x[i].y, x[i].z, r[i], clump[i], i};
     }
     if (dense) return;
     around.resize(27 * nc);
@@ -252,8 +248,7 @@ void InitHistory(bool with_rolling, int threads, const NeighborList& old, Neighb
 struct SphereListScratch::Impl {
   std::vector<Level> levels;
   std::vector<std::vector<int>> part_other;
-  std::vector<int> counts, row_thread;
-  std::vector<long> row_at;
+  std::vector<int> counts;
 };
 
 SphereListScratch::SphereListScratch() : impl(std::make_unique<Impl>()) {}
@@ -307,14 +302,14 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
   // all 27), and owned by that item's sphere; a pair of two levels by the sphere of the higher
   // one, searching the lower level's cells within its reach. Rows land in per-thread buffers
   // and are then put in sphere order.
+  // Everything the loop reads and writes per owner is in item order (the item arrays, the
+  // row count per item), not in sphere order: at 452k spheres the sphere-indexed reads and
+  // writes of each owner missed the cache and were most of the rows' time.
   std::vector<std::vector<int>>& part_other = w.part_other;
   part_other.resize(threads);
   std::vector<int>& counts = w.counts;
-  std::vector<int>& row_thread = w.row_thread;
-  std::vector<long>& row_at = w.row_at;
-  counts.assign(n, 0);  // (spheres of no level's items: none; every sphere is one's item)
-  row_thread.resize(n);
-  row_at.resize(n);
+  counts.resize(n);
+  for (Level& lv : levels) lv.item_count.resize(lv.items.size());
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();
@@ -323,15 +318,15 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
     mine.clear();
     std::vector<int> row(64);
     for (int li = 0; li < nl; ++li) {
-      const Level& own = levels[li];
-      const long ni = static_cast<long>(own.item.size());
+      Level& own = levels[li];
+      const long ni = static_cast<long>(own.items.size());
       const long p_begin = ni * tid / nt, p_end = ni * (tid + 1) / nt;
       for (long pi = p_begin; pi < p_end; ++pi) {
-        const int i = own.item[pi];
         int m_row = 0;
-        const Vec3 xi = x[i];
-        const double ri = r[i];
-        const int ci = clump[i];
+        const Level::Item& me = own.items[pi];
+        const Vec3 xi{me.x, me.y, me.z};
+        const double ri = me.r;
+        const int ci = me.clump;
         // Candidates of items [p0, p1) of level lv: branch-free, the row grown beforehand to
         // hold them all. Everything in locals: through the captured references, each store
         // into the row might have changed the count and the arrays' pointers, and the loop
@@ -340,20 +335,16 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
           return [&](int p0, int p1) {
             if (static_cast<int>(row.size()) < m_row + p1 - p0) row.resize(2 * (m_row + p1 - p0));
             int* const out_row = row.data();
-            const double* const px = lv.ix.data();
-            const double* const py = lv.iy.data();
-            const double* const pz = lv.iz.data();
-            const double* const pr = lv.ir.data();
-            const int* const pc = lv.iclump.data();
-            const int* const pitem = lv.item.data();
+            const Level::Item* const it = lv.items.data();
             const double x0 = xi.x, y0 = xi.y, z0 = xi.z, r0 = ri, sk = skin;
             const int own_clump = ci;
             int m = m_row;
             for (int p = p0; p < p1; ++p) {
-              const double dx = x0 - px[p], dy = y0 - py[p], dz = z0 - pz[p];
-              const double cut = r0 + pr[p] + sk;
-              const bool same_clump = own_clump >= 0 && pc[p] == own_clump;
-              out_row[m] = pitem[p];
+              const Level::Item& q = it[p];
+              const double dx = x0 - q.x, dy = y0 - q.y, dz = z0 - q.z;
+              const double cut = r0 + q.r + sk;
+              const bool same_clump = own_clump >= 0 && q.clump == own_clump;
+              out_row[m] = q.sphere;
               m += (dx * dx + dy * dy + dz * dz < cut * cut) & !same_clump;
             }
             m_row = m;
@@ -371,20 +362,38 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                       lv.CellOf({xi.x + reach, xi.y + reach, xi.z + reach}), scan(lv));
         }
         std::sort(row.begin(), row.begin() + m_row);
-        counts[i] = m_row;
-        row_thread[i] = tid;
-        row_at[i] = static_cast<long>(mine.size());
+        own.item_count[pi] = m_row;
         mine.insert(mine.end(), row.begin(), row.begin() + m_row);
       }
     }
+#pragma omp barrier
+    // Row lengths by sphere, their offsets, then each thread copies its rows (read in order
+    // from its buffer) to their places.
+    for (int li = 0; li < nl; ++li) {
+      const Level& own = levels[li];
+      const long ni = static_cast<long>(own.items.size());
+#pragma omp for schedule(static)
+      for (long pi = 0; pi < ni; ++pi) counts[own.items[pi].sphere] = own.item_count[pi];
+    }
+#pragma omp single
+    {
+      out->start.resize(n + 1);
+      out->start[0] = 0;
+      for (int i = 0; i < n; ++i) out->start[i + 1] = out->start[i] + counts[i];
+      out->other.resize(out->start[n]);
+    }
+    const int* src = mine.data();
+    for (int li = 0; li < nl; ++li) {
+      const Level& own = levels[li];
+      const long ni = static_cast<long>(own.items.size());
+      const long p_begin = ni * tid / nt, p_end = ni * (tid + 1) / nt;
+      for (long pi = p_begin; pi < p_end; ++pi) {
+        const int m = own.item_count[pi];
+        std::copy_n(src, m, out->other.data() + out->start[own.items[pi].sphere]);
+        src += m;
+      }
+    }
   }
-  out->start.assign(n + 1, 0);
-  for (int i = 0; i < n; ++i) out->start[i + 1] = out->start[i] + counts[i];
-  out->other.resize(out->start[n]);
-#pragma omp parallel for num_threads(threads) schedule(static)
-  for (int i = 0; i < n; ++i)
-    std::copy_n(part_other[row_thread[i]].data() + row_at[i], counts[i],
-                out->other.data() + out->start[i]);
   InitHistory(with_rolling, threads, old, out, /*symmetric=*/true);
 }
 
