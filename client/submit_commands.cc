@@ -13,7 +13,7 @@ namespace dem::cli {
   "            ($DEMCTL_TOKEN), --tls-ca FILE ($DEMCTL_TLS_CA: connect with TLS)\n"
 
 #define CASE_FLAGS_HELP                                                                      \
-  "  --preset NAME        paper, standard, quick (default) or tiny (dem-worker presets)\n"   \
+  "  --preset NAME        paper, standard, medium, quick (default) or tiny (dem-worker presets)\n"   \
   "  --seed S             packing seed (default 1 + replicate)\n"                            \
   "  --set NAME=VALUE     override one Table 1 value or run setting, SI units, repeatable\n" \
   "                       (e.g. --set shear_modulus_pa=2e7; names as in result.json)\n"      \

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "server/convert.h"
 #include "worker/scenario/flume_params.h"
 
 namespace dem::server {
@@ -36,8 +37,13 @@ Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_c
   if (c.has_seed() && c.seed() < 0) return OutOfRange(p + "seed", c.seed(), ">= 0");
   const scenario::Preset* preset = scenario::FindPreset(PresetOrDefault(c));
   if (preset == nullptr) {
-    return Status::InvalidArgument(p + "preset = \"" + c.preset() +
-                                   "\" is unknown; allowed paper, standard, quick, tiny");
+    // The name is shown cut to 64 bytes: a megabyte of it must not come back in the error.
+    constexpr size_t kShown = 64;
+    return Status::InvalidArgument(
+        p + "preset = \"" + Utf8Clean(c.preset(), kShown) +
+        (c.preset().size() > kShown ? "...\" (" + std::to_string(c.preset().size()) + " bytes)"
+                                    : "\"") +
+        " is unknown; allowed " + scenario::PresetNames());
   }
   // Every set override goes through the flume's own table and range checks.
   scenario::FlumeParams params = preset->params;

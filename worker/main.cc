@@ -67,7 +67,7 @@ constexpr char kRunUsage[] =
 constexpr char kPresetsUsage[] =
     "usage: dem-worker presets [--slope DEG] [--stone PCT]\n"
     "\n"
-    "Lists the flume presets (paper, standard, quick, tiny): what each changes from the\n"
+    "Lists the flume presets (paper, standard, medium, quick, tiny): what each changes from the\n"
     "paper's Table 1 and an upper bound of what a case costs (default slope 45, stone 30).\n";
 
 std::string HumanSeconds(double s) {

@@ -56,7 +56,7 @@ int FlumeUsage(const char* why) {
                "  the gate and times N steps of the flow from there. The settled fill and the state\n"
                "  after the gate are cached (keyed by the case and the engine build: a new build\n"
                "  pays for them once; standard 45/30 takes about an hour on 2 threads).\n"
-               "  --preset P     paper, standard, quick or tiny (default quick)\n"
+               "  --preset P     paper, standard, medium, quick or tiny (default quick)\n"
                "  --slope S      chute slope, degrees (default 45)\n"
                "  --stone C      stone content, %% (default 30)\n"
                "  --replicate R  replicate (packing seed 1 + R; default 0)\n"

@@ -18,17 +18,28 @@
 namespace dem::scenario {
 namespace {
 
-TEST(PresetsTest, FourPresetsInOrderAndStandardChangesOnlyG) {
+TEST(PresetsTest, FivePresetsInOrderAndStandardChangesOnlyG) {
   const auto& p = Presets();
-  ASSERT_EQ(p.size(), 4u);
+  ASSERT_EQ(p.size(), 5u);
   EXPECT_EQ(p[0].name, "paper");
   EXPECT_EQ(p[1].name, "standard");
-  EXPECT_EQ(p[2].name, "quick");
-  EXPECT_EQ(p[3].name, "tiny");
+  EXPECT_EQ(p[2].name, "medium");
+  EXPECT_EQ(p[3].name, "quick");
+  EXPECT_EQ(p[4].name, "tiny");
   EXPECT_TRUE(DescribeChanges(p[0].params).empty());
   const auto std_changes = DescribeChanges(p[1].params);
   ASSERT_EQ(std_changes.size(), 1u);
   EXPECT_NE(std_changes[0].find("shear_modulus_pa"), std::string::npos);
+  // medium differs from standard in the two diameters only, both doubled.
+  const FlumeParams& st = p[1].params;
+  const FlumeParams& md = p[2].params;
+  EXPECT_DOUBLE_EQ(md.fine_diameter_m, 2 * st.fine_diameter_m);
+  EXPECT_DOUBLE_EQ(md.coarse_diameter_m, 2 * st.coarse_diameter_m);
+  const auto a = ParamList(st), b = ParamList(md);
+  ASSERT_EQ(a.size(), b.size());
+  int differ = 0;
+  for (size_t i = 0; i < a.size(); ++i) differ += a[i].second != b[i].second;
+  EXPECT_EQ(differ, 2);
   for (const Preset& preset : p) EXPECT_TRUE(preset.params.Validate().ok()) << preset.name;
 }
 

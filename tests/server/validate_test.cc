@@ -46,6 +46,21 @@ TEST(ValidateTest, CaseFieldsAreCheckedAndNamed) {
   EXPECT_EQ(PresetOrDefault(c), "quick");
 }
 
+// An unknown preset's error names every preset from the table (medium included) and shows at
+// most 64 bytes of the bad name with its length, not the megabyte a client sent.
+TEST(ValidateTest, AnUnknownPresetIsShownCutAndTheKnownOnesListed) {
+  v1::CaseSpec c = Good();
+  c.set_preset(std::string(1 << 20, 'x'));
+  const Status s = ValidateCase(c, "spec", true);
+  ExpectNamed(s, "spec.preset");
+  EXPECT_LT(s.message().size(), 300u) << s.message().substr(0, 300);
+  EXPECT_NE(s.message().find("(1048576 bytes)"), std::string::npos) << s.message().substr(0, 300);
+  EXPECT_NE(s.message().find(scenario::PresetNames()), std::string::npos) << s.message();
+  EXPECT_NE(scenario::PresetNames().find("medium"), std::string::npos);
+  c.set_preset("medium");
+  EXPECT_TRUE(ValidateCase(c, "spec", true).ok());
+}
+
 // Every override in the API is a flume parameter of the same name, and the other way round.
 TEST(ValidateTest, OverridesMatchTheFlumeParameterTable) {
   const google::protobuf::Descriptor* d = v1::FlumeOverrides::descriptor();

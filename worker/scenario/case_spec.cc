@@ -8,16 +8,6 @@
 #include "worker/scene/json_reader.h"
 
 namespace dem::scenario {
-namespace {
-
-std::string PresetNames() {
-  std::string s;
-  for (const Preset& p : Presets()) s += (s.empty() ? "" : ", ") + p.name;
-  return s;
-}
-
-}  // namespace
-
 Status CaseSpec::Validate() const {
   using scene::FormatNumber;
   if (!(slope_deg > 0 && slope_deg < 90))

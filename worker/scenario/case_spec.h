@@ -2,7 +2,7 @@
 //   {"slope_deg": 45, "stone_pct": 30, "preset": "tiny", "replicate": 0,
 //    "seed": 17, "overrides": {"shear_modulus_pa": 2e7}}
 // slope_deg in (0, 90), stone_pct in [0, 100] (the coarse share of the total mass), replicate
-// >= 0; preset one of paper, standard, quick, tiny (default quick); seed, if given, replaces
+// >= 0; preset one of paper, standard, medium, quick, tiny (default quick); seed, if given, replaces
 // the packing seed the replicate implies (1 + replicate); overrides set FlumeParams fields by
 // name on top of the preset.
 #ifndef DEMSVC_WORKER_SCENARIO_CASE_SPEC_H_

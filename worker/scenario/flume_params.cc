@@ -69,6 +69,16 @@ std::vector<Preset> MakePresets() {
                "Table 1 with G = 10 MPa (time step 10x larger; overlaps about 20x larger, still "
                "under 1 % of a radius in a 30 kg pile)",
                standard});
+  // Diameters x2: the middle step of the grain-size convergence study (standard, medium,
+  // quick), everything else as standard's, so that only the grain size differs.
+  FlumeParams medium = standard;
+  medium.fine_diameter_m *= 2;
+  medium.coarse_diameter_m *= 2;
+  v.push_back({"medium",
+               "standard with both base-sphere diameters x2 (8 and 28 mm): 8x fewer particles "
+               "and a 2x larger step, about 16x cheaper; the grain-size convergence study's "
+               "middle step",
+               medium});
   // Diameters x3.3: slope 45 / stone 30 runs in about 2.5 min on the project's 2-core machine
   // (x3 took 3.2 min; the issue asks for at most 3).
   FlumeParams quick = standard;
@@ -165,6 +175,12 @@ Status FlumeParams::Validate() const {
 const std::vector<Preset>& Presets() {
   static const std::vector<Preset> presets = MakePresets();
   return presets;
+}
+
+std::string PresetNames() {
+  std::string s;
+  for (const Preset& p : Presets()) s += (s.empty() ? "" : ", ") + p.name;
+  return s;
 }
 
 const Preset* FindPreset(std::string_view name) {

@@ -1,5 +1,5 @@
 // FlumeParams: every number of the paper's flume experiment (Table 1) and of how a case is run,
-// with SI units, and the named presets (paper, standard, quick, tiny).
+// with SI units, and the named presets (paper, standard, medium, quick, tiny).
 //
 // Each field has a snake_case name with its unit as suffix (the same names in case files, the
 // API and result.json); ApplyOverride sets one by that name. Validate() names the bad field.
@@ -69,8 +69,10 @@ struct Preset {
   FlumeParams params;
 };
 
-// Presets in order: paper, standard, quick, tiny.
+// Presets in order: paper, standard, medium, quick, tiny.
 const std::vector<Preset>& Presets();
+// Their names, comma-separated in that order ("paper, standard, ...").
+std::string PresetNames();
 // nullptr if there is no preset of that name.
 const Preset* FindPreset(std::string_view name);
 
