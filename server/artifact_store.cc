@@ -1,5 +1,7 @@
 #include "server/artifact_store.h"
 
+#include "server/convert.h"
+
 #include <fcntl.h>
 #include <sys/stat.h>
 #include <openssl/evp.h>
@@ -24,10 +26,10 @@ Status ValidateArtifactName(const std::string& name) {
     return Status::InvalidArgument("name must be 1-200 characters, got " +
                                    std::to_string(name.size()));
   if (name.front() == '/' || name.find('\\') != std::string::npos)
-    return Status::InvalidArgument("name \"" + name + "\" must be a relative path");
+    return Status::InvalidArgument("name " + Shown(name) + " must be a relative path");
   for (const auto& part : fs::path(name)) {
     if (part == ".." || part == ".")
-      return Status::InvalidArgument("name \"" + name + "\" must not contain . or ..");
+      return Status::InvalidArgument("name " + Shown(name) + " must not contain . or ..");
   }
   for (char c : name) {
     if (static_cast<unsigned char>(c) < 0x20)

@@ -28,8 +28,8 @@ Result<int64_t> ParseId(const std::string& text, char prefix, const std::string&
     const long long v = std::strtoll(text.c_str() + 2, &end, 10);
     if (errno == 0 && *end == '\0' && v > 0) return static_cast<int64_t>(v);
   }
-  return Status::InvalidArgument(field + " = \"" + text + "\" is not a " + kind + " id (" + want +
-                                 "<number>)");
+  return Status::InvalidArgument(field + " = " + Shown(text) + " is not a " + kind + " id (" +
+                                 want + "<number>)");
 }
 
 std::string CaseId(int64_t id) { return "c-" + std::to_string(id); }
@@ -79,11 +79,22 @@ std::string Utf8Clean(std::string_view s, size_t max_bytes) {
   return out;
 }
 
+std::string Shown(std::string_view s) {
+  constexpr size_t kShown = 64;
+  std::string out(1, '"');
+  out += Utf8Clean(s, kShown);
+  if (s.size() > kShown) out += "...";
+  out += '"';
+  if (s.size() > kShown) out += " (" + std::to_string(s.size()) + " bytes)";
+  return out;
+}
+
 v1::Case ToProto(const CaseRecord& c) {
   v1::Case p;
   p.set_id(CaseId(c.id));
   if (c.sweep_id != 0) p.set_sweep_id(SweepId(c.sweep_id));
   p.mutable_spec()->ParseFromString(c.spec);
+  p.mutable_spec()->DiscardUnknownFields();  // rows stored by an older demd may hold them
   p.set_state(static_cast<v1::JobState>(c.state));
   p.set_attempts(c.attempts);
   p.set_worker_id(c.worker_id);
@@ -92,7 +103,10 @@ v1::Case ToProto(const CaseRecord& c) {
   p.set_created_unix_ms(c.created_ms);
   p.set_started_unix_ms(c.started_ms);
   p.set_finished_unix_ms(c.finished_ms);
-  if (!c.progress.empty()) p.mutable_progress()->ParseFromString(c.progress);
+  if (!c.progress.empty()) {
+    p.mutable_progress()->ParseFromString(c.progress);
+    p.mutable_progress()->DiscardUnknownFields();
+  }
   return p;
 }
 
@@ -100,6 +114,7 @@ v1::Sweep ToProto(const SweepRecord& s) {
   v1::Sweep p;
   p.set_id(SweepId(s.id));
   p.mutable_spec()->ParseFromString(s.spec);
+  p.mutable_spec()->DiscardUnknownFields();
   p.set_total(s.counts[0]);
   p.set_queued(s.counts[1]);
   p.set_running(s.counts[2]);

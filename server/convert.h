@@ -38,6 +38,11 @@ std::string SweepId(int64_t id);  // "s-3"
 // A reason cut inside a character made every listing that held its case fail to serialize.
 std::string Utf8Clean(std::string_view s, size_t max_bytes = std::string::npos);
 
+// A value from a request as an error message shows it: quoted, cut to 64 bytes (at a character
+// boundary) with its full length after, so that a megabyte sent comes back as a line and the
+// reply stays within gRPC's size limits, e.g. "xxxx..." (1048576 bytes).
+std::string Shown(std::string_view s);
+
 v1::Case ToProto(const CaseRecord& c);
 v1::Sweep ToProto(const SweepRecord& s);
 

@@ -28,7 +28,7 @@ Result<int64_t> PageAfter(const std::string& token) {
   char* end = nullptr;
   const long long v = std::strtoll(token.c_str(), &end, 10);
   if (*end != '\0' || v < 0)
-    return Status::InvalidArgument("page_token = \"" + token + "\" is not one this server gave");
+    return Status::InvalidArgument("page_token = " + Shown(token) + " is not one this server gave");
   return static_cast<int64_t>(v);
 }
 
@@ -45,6 +45,10 @@ grpc::Status JobServiceImpl::SubmitCase(grpc::ServerContext* ctx,
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateCase(req->spec(), "spec", true)));
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateIdempotencyKey(req->idempotency_key())));
   v1::CaseSpec spec = req->spec();
+  // Fields this demd does not know are dropped, not stored: a client padding its request with
+  // them grew every case row (a 1 MiB sweep of 100 cases added 213 MB) until listings no
+  // longer fit a reply.
+  spec.DiscardUnknownFields();
   spec.set_preset(PresetOrDefault(spec));
   DEM_GRPC_ASSIGN(out, b_->store->AddCase(ToNewCase(spec), req->idempotency_key(), b_->now_ms()));
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(out.id));
@@ -66,6 +70,7 @@ grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateSweep(req->spec(), "spec")));
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateIdempotencyKey(req->idempotency_key())));
   v1::SweepSpec sweep = req->spec();
+  sweep.DiscardUnknownFields();  // as SubmitCase: its cases are copies of the base
   sweep.set_replicates(std::max(1, sweep.replicates()));
   sweep.mutable_base()->set_preset(PresetOrDefault(sweep.base()));
   std::vector<NewCase> cases;

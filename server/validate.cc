@@ -19,33 +19,14 @@ Status OutOfRange(const std::string& field, double v, const std::string& range) 
   return Status::InvalidArgument(field + " = " + Num(v) + " is out of range; allowed " + range);
 }
 
-}  // namespace
-
-std::string PresetOrDefault(const v1::CaseSpec& c) {
-  return c.preset().empty() ? "quick" : c.preset();
-}
-
-Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_coordinates) {
-  const std::string p = path.empty() ? "" : path + ".";
-  if (check_coordinates) {
-    if (!std::isfinite(c.slope_deg()) || c.slope_deg() <= 0 || c.slope_deg() >= 90)
-      return OutOfRange(p + "slope_deg", c.slope_deg(), "(0, 90) degrees");
-    if (!std::isfinite(c.stone_pct()) || c.stone_pct() < 0 || c.stone_pct() > 100)
-      return OutOfRange(p + "stone_pct", c.stone_pct(), "[0, 100] %");
-    if (c.replicate() < 0) return OutOfRange(p + "replicate", c.replicate(), ">= 0");
-  }
-  if (c.has_seed() && c.seed() < 0) return OutOfRange(p + "seed", c.seed(), ">= 0");
+// The case's flume parameters: its preset with its overrides, each checked by the flume's own
+// table and ranges.
+Result<scenario::FlumeParams> ParamsOf(const v1::CaseSpec& c, const std::string& p) {
   const scenario::Preset* preset = scenario::FindPreset(PresetOrDefault(c));
   if (preset == nullptr) {
-    // The name is shown cut to 64 bytes: a megabyte of it must not come back in the error.
-    constexpr size_t kShown = 64;
-    return Status::InvalidArgument(
-        p + "preset = \"" + Utf8Clean(c.preset(), kShown) +
-        (c.preset().size() > kShown ? "...\" (" + std::to_string(c.preset().size()) + " bytes)"
-                                    : "\"") +
-        " is unknown; allowed " + scenario::PresetNames());
+    return Status::InvalidArgument(p + "preset = " + Shown(c.preset()) + " is unknown; allowed " +
+                                   scenario::PresetNames());
   }
-  // Every set override goes through the flume's own table and range checks.
   scenario::FlumeParams params = preset->params;
   const google::protobuf::Message& o = c.overrides();
   const google::protobuf::Reflection* r = o.GetReflection();
@@ -60,9 +41,46 @@ Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_c
   }
   // Validate() starts its message with the field's name: make that the field's full path.
   const Status st = params.Validate();
+  if (!st.ok())
+    return Status::InvalidArgument(p + "overrides." + st.message() + " (preset " +
+                                   preset->name + " with these overrides)");
+  return params;
+}
+
+// What the case implies (particles, memory, steps), refused as the worker refuses it before
+// allocating (scenario::CheckSize, the same function).
+Status CheckSizeOf(const v1::CaseSpec& c, const scenario::FlumeParams& params, double stone_pct,
+                   const std::string& p) {
+  const Status st = scenario::CheckSize(stone_pct, params);
   if (st.ok()) return st;
-  return Status::InvalidArgument(p + "overrides." + st.message() + " (preset " + preset->name +
-                                 " with these overrides)");
+  return Status::InvalidArgument(p + "overrides: " + st.message() + " (preset " +
+                                 PresetOrDefault(c) + ", stone_pct " + Num(stone_pct) + ")");
+}
+
+}  // namespace
+
+std::string PresetOrDefault(const v1::CaseSpec& c) {
+  return c.preset().empty() ? "quick" : c.preset();
+}
+
+Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_coordinates) {
+  const std::string p = path.empty() ? "" : path + ".";
+  if (check_coordinates) {
+    if (!std::isfinite(c.slope_deg()) || c.slope_deg() <= 0 || c.slope_deg() >= 90)
+      return OutOfRange(p + "slope_deg", c.slope_deg(), "(0, 90) degrees");
+    if (!std::isfinite(c.stone_pct()) || c.stone_pct() < 0 || c.stone_pct() > 100)
+      return OutOfRange(p + "stone_pct", c.stone_pct(), "[0, 100] %");
+    if (c.replicate() < 0 || c.replicate() > scenario::kMaxReplicate)
+      return OutOfRange(p + "replicate", c.replicate(),
+                        "[0, " + std::to_string(scenario::kMaxReplicate) + "]");
+  }
+  if (c.has_seed() && (c.seed() < 0 || c.seed() > scenario::kMaxSeed))
+    return OutOfRange(p + "seed", static_cast<double>(c.seed()), "[0, 2^53]");
+  const Result<scenario::FlumeParams> params = ParamsOf(c, p);
+  if (!params.ok()) return params.status();
+  // A sweep's base has no stone content of its own: ValidateSweep checks each of its own.
+  if (check_coordinates) return CheckSizeOf(c, *params, c.stone_pct(), p);
+  return Status::Ok();
 }
 
 Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {
@@ -75,8 +93,8 @@ Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {
                                    " entries; at most 32 allowed");
   for (const auto& [k, v] : s.labels()) {
     if (k.empty() || k.size() > 100 || v.size() > 100)
-      return Status::InvalidArgument(p + "labels[\"" + k.substr(0, 100) +
-                                     "\"]: keys must be 1-100 characters, values at most 100");
+      return Status::InvalidArgument(p + "labels[" + Shown(k) +
+                                     "]: keys must be 1-100 characters, values at most 100");
   }
   auto check_list = [&](const auto& list, const std::string& field) -> Status {
     if (list.empty() || list.size() > kMaxListValues)
@@ -106,7 +124,16 @@ Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {
     return Status::InvalidArgument(p + "slopes_deg x stone_pcts x replicates = " +
                                    std::to_string(total) + " cases; at most " +
                                    std::to_string(kMaxSweepCases) + " allowed");
-  return ValidateCase(s.base(), p + "base", /*check_coordinates=*/false);
+  DEM_RETURN_IF_ERROR(ValidateCase(s.base(), p + "base", /*check_coordinates=*/false));
+  // Case r's seed is the base's + r (SubmitSweep): it must stay within the seeds' range.
+  if (s.base().has_seed() && s.base().seed() > scenario::kMaxSeed - std::max(1, s.replicates()) + 1)
+    return Status::InvalidArgument(p + "base.seed = " + std::to_string(s.base().seed()) +
+                                   " + replicates - 1 passes 2^53, the seeds' limit");
+  const Result<scenario::FlumeParams> params = ParamsOf(s.base(), p + "base.");
+  if (!params.ok()) return params.status();
+  for (double stone : s.stone_pcts())
+    DEM_RETURN_IF_ERROR(CheckSizeOf(s.base(), *params, stone, p + "base."));
+  return Status::Ok();
 }
 
 Status ValidateIdempotencyKey(const std::string& key) {

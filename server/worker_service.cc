@@ -84,6 +84,7 @@ grpc::Status WorkerServiceImpl::StreamProgress(
       last_history_ms = 0;
     }
     v1::Progress p = report.progress();
+    p.DiscardUnknownFields();  // stored with the case and served in every listing
     p.set_reported_unix_ms(now);
     const bool keep = now - last_history_ms >= b_->options.history_interval_ms;
     DEM_GRPC_ASSIGN(renewed, b_->store->Renew(id, report.lease_id(), p.SerializeAsString(), keep,
@@ -149,8 +150,10 @@ grpc::Status WorkerServiceImpl::Complete(grpc::ServerContext* ctx, const v1::Com
                                          v1::CompleteReply* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
   DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
+  v1::DepositResult result = req->result();
+  result.DiscardUnknownFields();  // stored with the case, as the progress is
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(
-      b_->store->Complete(id, req->lease_id(), req->result().SerializeAsString(), b_->now_ms())));
+      b_->store->Complete(id, req->lease_id(), result.SerializeAsString(), b_->now_ms())));
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
   spdlog::info("case {} succeeded on {} (attempt {}): runout {:.3f} m, stop {}", CaseId(id),
                rec.worker_id, rec.attempts, req->result().runout_m(), req->result().stop_reason());

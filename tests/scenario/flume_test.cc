@@ -11,6 +11,7 @@
 #include <sstream>
 #include <thread>
 
+#include "worker/engine/engine.h"
 #include "worker/scenario/case_runner.h"
 #include "worker/scenario/case_spec.h"
 #include "worker/scenario/flume_params.h"
@@ -153,6 +154,81 @@ TEST(FlumeTest, ACountPastEveryLimitIsRefusedNamingMassAndDensity) {
     EXPECT_NE(m.find("at most 1e+08"), std::string::npos) << m;
     EXPECT_FALSE(EstimateCost(c, p).ok());
   }
+}
+
+// demd's estimate (dem_params, no clump built) agrees with the scene the worker builds: the
+// fine clump's unit volume, the counts (to one body: the coarse shape is solved to 1e-5) and
+// the time step; every preset passes the limits at every stone content of the paper's grid.
+TEST(FlumeTest, TheSizeEstimateMatchesTheBuiltScene) {
+  const FlumeParams q = FindPreset("quick")->params;
+  Result<ParticleShapes> shapes = MakeParticleShapes(q);
+  ASSERT_TRUE(shapes.ok());
+  const double rf = 0.5 * q.fine_diameter_m;
+  EXPECT_NEAR(shapes->fine_volume / (rf * rf * rf), kFineClumpUnitVolume, 1e-7);
+  for (const Preset& preset : Presets()) {
+    for (double stone : {0.0, 10.0, 30.0, 50.0, 100.0}) {
+      const CaseSize size = EstimateSize(stone, preset.params);
+      EXPECT_TRUE(CheckSize(stone, preset.params).ok()) << preset.name << " " << stone;
+      if (preset.name == "paper") continue;  // built like standard, with 10x the step count
+      CaseSpec c;
+      c.slope_deg = 45;
+      c.stone_pct = stone;
+      Result<FlumeScene> fs = BuildFlumeScene(c, preset.params);
+      ASSERT_TRUE(fs.ok()) << fs.status().message();
+      EXPECT_NEAR(size.fine_bodies, fs->fine_bodies, 1) << preset.name << " " << stone;
+      EXPECT_NEAR(size.coarse_bodies, fs->coarse_bodies, 1) << preset.name << " " << stone;
+      Result<CostEstimate> e = EstimateCost(c, preset.params);
+      ASSERT_TRUE(e.ok());
+      const double r = 0.5 * preset.params.fine_diameter_m;
+      EXPECT_DOUBLE_EQ(size.time_step_s,
+                       preset.params.rayleigh_fraction *
+                           RayleighTime(r, preset.params.density_kg_m3,
+                                        preset.params.shear_modulus_pa,
+                                        preset.params.poisson_ratio));
+    }
+  }
+}
+
+// What no worker would run is refused before anything is built, naming the estimate and the
+// limit: 1 mm fine grains (29 million spheres), 1e-9 kg (no particle), a coarse volume no
+// 4-sphere clump has, and a run cap of 1e5 s (28 h of flow: 2e15 sphere-steps).
+TEST(FlumeTest, SizesPastTheLimitsAreRefusedWithTheEstimate) {
+  struct Bad {
+    const char* field;
+    double value;
+    double coarse_diameter_m;  // 0: the preset's
+    const char* says;
+  };
+  const Bad bad[] = {
+      {"fine_diameter_m", 1e-3, 3.5e-3, "spheres (about"},  // standard's diameter ratio
+      {"fine_diameter_m", 1e-3, 0, "cannot be reached"},    // against 14 mm coarse grains
+      {"total_mass_kg", 1e-9, 0, "less than half of one particle"},
+      {"volume_ratio", 1e6, 0, "cannot be reached"},
+      {"volume_ratio", 1.0, 0, "cannot be reached"},
+      {"max_run_time_s", 1e5, 0, "sphere-steps (about"},
+  };
+  for (const Bad& b : bad) {
+    FlumeParams p = FindPreset("standard")->params;
+    ASSERT_TRUE(ApplyOverride(&p, b.field, b.value).ok()) << b.field;
+    if (b.coarse_diameter_m > 0) p.coarse_diameter_m = b.coarse_diameter_m;
+    ASSERT_TRUE(p.Validate().ok()) << b.field << ": " << p.Validate().message();
+    const Status st = CheckSize(30, p);
+    ASSERT_FALSE(st.ok()) << b.field;
+    EXPECT_NE(st.message().find(b.says), std::string::npos) << st.message();
+    CaseSpec c;
+    c.slope_deg = 45;
+    c.stone_pct = 30;
+    Result<FlumeScene> fs = BuildFlumeScene(c, p);
+    ASSERT_FALSE(fs.ok()) << b.field;
+    EXPECT_EQ(fs.status().message(), st.message());
+  }
+  FlumeParams p = FindPreset("standard")->params;
+  p.fine_diameter_m = 1e-3;
+  p.coarse_diameter_m = 3.5e-3;
+  const CaseSize s = EstimateSize(30, p);
+  EXPECT_GT(s.spheres, 2.5e7);
+  EXPECT_LT(s.spheres, 3.2e7);  // 64x standard's 452k
+  EXPECT_NE(CheckSize(30, p).message().find("at most 1e+07"), std::string::npos);
 }
 
 TEST(FlumeTest, SceneHasTheGeometryOfTheDesign) {

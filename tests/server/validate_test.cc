@@ -61,6 +61,58 @@ TEST(ValidateTest, AnUnknownPresetIsShownCutAndTheKnownOnesListed) {
   EXPECT_TRUE(ValidateCase(c, "spec", true).ok());
 }
 
+// 18.7: what the worker refuses (or no worker could finish) is refused at submission, with
+// the estimate and the limit; seeds cannot overflow.
+TEST(ValidateTest, CasesNoWorkerWouldRunAreRefusedAtSubmission) {
+  v1::CaseSpec c = Good();
+  c.set_replicate(1000001);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.replicate");
+  c.set_replicate(1000000);
+  EXPECT_TRUE(ValidateCase(c, "spec", true).ok());
+  c = Good();
+  c.set_seed((int64_t{1} << 53) + 1);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.seed");
+  const std::pair<void (*)(v1::FlumeOverrides*), const char*> bad[] = {
+      {[](v1::FlumeOverrides* o) { o->set_volume_ratio(1e6); }, "cannot be reached"},
+      {[](v1::FlumeOverrides* o) { o->set_total_mass_kg(1e-9); }, "less than half of one"},
+      {[](v1::FlumeOverrides* o) {
+         o->set_fine_diameter_m(1e-3);
+         o->set_coarse_diameter_m(3.5e-3);
+       },
+       "GB of memory); at most 1e+07"},
+      {[](v1::FlumeOverrides* o) { o->set_density_kg_m3(1e-300); }, "particles; at most 1e+08"},
+  };
+  for (const auto& [set, says] : bad) {
+    c = Good();
+    set(c.mutable_overrides());
+    const Status st = ValidateCase(c, "spec", true);
+    ExpectNamed(st, "spec.overrides");
+    EXPECT_NE(st.message().find(says), std::string::npos) << st.message();
+    // A sweep with that base is refused too, for each stone content it holds.
+    v1::SweepSpec s;
+    s.add_slopes_deg(45);
+    s.add_stone_pcts(30);
+    *s.mutable_base() = c;
+    ExpectNamed(ValidateSweep(s, "spec"), "spec.base.overrides");
+  }
+  // The paper preset itself (3e12 sphere-steps at most) is a case a worker can run.
+  c = Good();
+  c.set_preset("paper");
+  EXPECT_TRUE(ValidateCase(c, "spec", true).ok()) << ValidateCase(c, "spec", true).message();
+  // Case r of a sweep has the base's seed + r: 2^63 - 1 overflowed into negative seeds.
+  v1::SweepSpec s;
+  s.add_slopes_deg(45);
+  s.add_stone_pcts(30);
+  s.set_replicates(3);
+  *s.mutable_base() = Good();
+  s.mutable_base()->set_seed(INT64_MAX);
+  ExpectNamed(ValidateSweep(s, "spec"), "spec.base.seed");
+  s.mutable_base()->set_seed((int64_t{1} << 53) - 1);
+  ExpectNamed(ValidateSweep(s, "spec"), "spec.base.seed");
+  s.mutable_base()->set_seed((int64_t{1} << 53) - 2);
+  EXPECT_TRUE(ValidateSweep(s, "spec").ok());
+}
+
 // Every override in the API is a flume parameter of the same name, and the other way round.
 TEST(ValidateTest, OverridesMatchTheFlumeParameterTable) {
   const google::protobuf::Descriptor* d = v1::FlumeOverrides::descriptor();

@@ -10,6 +10,7 @@ import json
 import os
 import subprocess
 import signal
+import sqlite3
 import sys
 import time
 import unittest
@@ -24,14 +25,32 @@ import grpc  # noqa: E402
 class HostileTest(ServiceCase):
     def test_a_case_past_every_count_fails_with_its_cause_and_the_worker_lives(self):
         # 18.1: density 1e-300 passes the range check, but makes 30 kg ~1e305 particles; the
-        # count overflowed lround and the worker died by SIGABRT on each lease.
+        # count overflowed lround and the worker died by SIGABRT on each lease. 18.7: demd now
+        # refuses it at submission with the worker's own estimate ...
+        pb = stubs()
         s = self.make("abort")
         s.start_demd()
-        worker = s.start_worker("w")
         r = s.demctl("submit", "--slope", "45", "--stone", "0", "--preset", "tiny", "--set",
                      "density_kg_m3=1e-300", "--json")
+        self.assertNotEqual(r.returncode, 0)
+        self.assertIn("spec.overrides", r.stderr)
+        self.assertIn("density_kg_m3", r.stderr)
+        self.assertIn("particles; at most", r.stderr)
+        # ... and a worker handed such a case (stored by an older demd: the row edited here)
+        # fails it with the cause, on the first attempt, and lives.
+        r = s.demctl("submit", "--slope", "45", "--stone", "0", "--preset", "tiny", "--json")
         self.assertEqual(r.returncode, 0, r.stderr)
         cid = json.loads(r.stdout)["id"]
+        s.stop_demd()
+        spec = pb.case.CaseSpec(slope_deg=45, stone_pct=0, preset="tiny")
+        spec.overrides.density_kg_m3 = 1e-300
+        db = sqlite3.connect(os.path.join(s.data, "demd.sqlite"))
+        with db:
+            db.execute("UPDATE cases SET spec = ? WHERE id = ?",
+                       (spec.SerializeToString(), int(cid.split("-")[1])))
+        db.close()
+        s.start_demd()
+        worker = s.start_worker("w")
         c = wait_for(lambda: (lambda c: c if c["state"] in ("JOB_STATE_FAILED", "JOB_STATE_SUCCEEDED") else None)(
             self.case(s, cid)), 60, "the case to end")
         self.assertEqual(c["state"], "JOB_STATE_FAILED")
@@ -118,6 +137,57 @@ class HostileTest(ServiceCase):
         self.assertEqual(len(jobs.ListCases(pb.js.ListCasesRequest()).cases), 1)
         r = s.demctl("list")
         self.assertEqual(r.returncode, 0, r.stderr)
+
+    def test_unknown_fields_are_not_stored_and_bad_values_not_echoed_whole(self):
+        # 18.5: fields demd does not know were stored with every case (a 1 MiB sweep of 100
+        # cases grew the database by 213 MB, and then no listing fitted a reply).
+        # 18.8: errors echoed the whole bad value; past about 8 KB the client got
+        # RESOURCE_EXHAUSTED instead of the INVALID_ARGUMENT naming the field.
+        pb = stubs()
+        s = self.make("unknown")
+        s.start_demd()
+        jobs = pb.js_grpc.JobServiceStub(s.channel())
+
+        def varint(v):
+            out = b""
+            while True:
+                b, v = v & 0x7F, v >> 7
+                out += bytes([b | (0x80 if v else 0)])
+                if not v:
+                    return out
+
+        junk = varint((900 << 3) | 2) + varint(1 << 20) + b"j" * (1 << 20)  # field 900, 1 MiB
+        spec = pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")
+        spec.MergeFromString(junk)
+        self.assertGreater(spec.ByteSize(), 1 << 20)
+        ids = [jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=spec)).case.id for _ in range(3)]
+        sweep = pb.case.SweepSpec(slopes_deg=[30, 45], stone_pcts=[0], base=spec)
+        sweep.MergeFromString(junk)
+        jobs.SubmitSweep(pb.js.SubmitSweepRequest(spec=sweep))
+        for cid in ids:
+            self.assertLess(jobs.GetCase(pb.js.GetCaseRequest(id=cid)).spec.ByteSize(), 100)
+        listed = jobs.ListCases(pb.js.ListCasesRequest())
+        self.assertEqual(len(listed.cases), 5)
+        self.assertLess(listed.ByteSize(), 10000)
+        self.assertLess(jobs.ListSweeps(pb.js.ListSweepsRequest()).ByteSize(), 1000)
+        db = sum(os.path.getsize(os.path.join(s.data, f)) for f in os.listdir(s.data)
+                 if f.startswith("demd.sqlite"))
+        self.assertLess(db, 1 << 20, "the junk was stored")
+        # A megabyte where a short string belongs: the field named, the value cut.
+        for call, want in [
+                (lambda: jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=pb.case.CaseSpec(
+                    slope_deg=45, stone_pct=30, preset="q" * (1 << 20)))), "spec.preset"),
+                (lambda: jobs.GetCase(pb.js.GetCaseRequest(id="c-" + "9" * (1 << 20))), "id"),
+                (lambda: jobs.ListCases(pb.js.ListCasesRequest(page_token="t" * (1 << 20))),
+                 "page_token")]:
+            with self.assertRaises(grpc.RpcError) as cm:
+                call()
+            self.assertEqual(cm.exception.code(), grpc.StatusCode.INVALID_ARGUMENT,
+                             cm.exception.details()[:200])
+            self.assertIn(want, cm.exception.details())
+            self.assertIn("(1048578 bytes)" if want == "id" else "(1048576 bytes)",
+                          cm.exception.details())
+            self.assertLess(len(cm.exception.details()), 300)
 
     def test_a_tokens_file_naming_no_token_stops_demd(self):
         # 18.6: an empty or comments-only --tokens file started demd with every call allowed.

@@ -16,9 +16,12 @@ Status CaseSpec::Validate() const {
   if (!(stone_pct >= 0 && stone_pct <= 100))
     return Status::InvalidArgument("stone_pct must be in [0, 100] %, got " +
                                    FormatNumber(stone_pct));
-  if (replicate < 0 || replicate > 1000000)
-    return Status::InvalidArgument("replicate must be in [0, 1000000], got " +
+  if (replicate < 0 || replicate > kMaxReplicate)
+    return Status::InvalidArgument("replicate must be in [0, " + std::to_string(kMaxReplicate) +
+                                   "], got " +
                                    std::to_string(replicate));
+  if (seed > kMaxSeed)
+    return Status::InvalidArgument("seed must be in [0, 2^53], got " + std::to_string(seed));
   if (FindPreset(preset) == nullptr)
     return Status::InvalidArgument("preset must be one of " + PresetNames() + ", got \"" +
                                    preset + "\"");
@@ -48,10 +51,10 @@ Result<CaseSpec> ParseCase(std::string_view text, const std::string& source) {
       "slope_deg", NumberRange::Interval(0, false, 90, false, "degrees"), &c.slope_deg));
   DEM_RETURN_IF_ERROR(r->RequiredNumber(
       "stone_pct", NumberRange::Interval(0, true, 100, true, "%"), &c.stone_pct));
-  DEM_RETURN_IF_ERROR(r->Integer("replicate", 0, 1000000, &c.replicate));
+  DEM_RETURN_IF_ERROR(r->Integer("replicate", 0, kMaxReplicate, &c.replicate));
   DEM_RETURN_IF_ERROR(r->String("preset", &c.preset));
   if (auto seed = r->Get("seed")) {
-    Result<long> v = seed->Integer(0, (1L << 53));
+    Result<long> v = seed->Integer(0, kMaxSeed);
     if (!v.ok()) return v.status();
     c.seed = *v;
   }

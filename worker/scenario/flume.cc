@@ -14,12 +14,6 @@ namespace {
 
 using scene::FormatNumber;
 
-// Sphere-steps per second and thread of a flume run on the project's machine (measured with
-// the quick preset; the estimate is only as good as this figure on another machine).
-constexpr double kFlumeSphereStepsPerThread = 5e6;
-// The insertion's own limit on bodies per block (worker/scene/insertion.cc).
-constexpr double kMaxFlumeBodies = 1e8;
-
 // Tetrahedron of four spheres of radius r with edge a, centred on the origin.
 ClumpTemplate Tetrahedron(const std::string& name, double r, double a) {
   ClumpTemplate t;
@@ -125,6 +119,8 @@ Result<ParticleShapes> MakeParticleShapes(const FlumeParams& p) {
 Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   DEM_RETURN_IF_ERROR(c.Validate());
   DEM_RETURN_IF_ERROR(p.Validate());
+  // demd's check at submission, before anything is allocated: counts, memory and steps.
+  DEM_RETURN_IF_ERROR(CheckSize(c.stone_pct, p));
   FlumeScene fs;
   Result<ParticleShapes> shapes = MakeParticleShapes(p);
   if (!shapes.ok()) return shapes.status();
@@ -229,15 +225,9 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   sc.insertion.push_back(fill);
   const double mf = fs.shapes.fine_volume * p.density_kg_m3;
   const double mc = fs.shapes.coarse_volume * p.density_kg_m3;
-  // The counts in double first: user numbers (a density of 1e-300) can ask for more bodies
-  // than a long holds, and lround's overflow would pass as a negative count.
+  // CheckSize bounded the counts (a density of 1e-300 overflowed lround to a negative count).
   const double coarse_n = sigma > 0 ? sigma * p.total_mass_kg / mc : 0;
   const double fine_n = sigma < 1 ? (1 - sigma) * p.total_mass_kg / mf : 0;
-  if (!(coarse_n + fine_n <= kMaxFlumeBodies))
-    return Status::InvalidArgument(
-        "total_mass_kg " + FormatNumber(p.total_mass_kg) + " at density_kg_m3 " +
-        FormatNumber(p.density_kg_m3) + " needs " + FormatNumber(coarse_n + fine_n) +
-        " particles; at most " + FormatNumber(kMaxFlumeBodies));
   fs.coarse_bodies = std::lround(coarse_n);
   fs.fine_bodies = std::lround(fine_n);
   fs.coarse_mass = fs.coarse_bodies * mc;
@@ -314,14 +304,14 @@ FillPacking MeasureFill(const Snapshot& snap, const CaseSpec& c, const FlumePara
 Result<CostEstimate> EstimateCost(const CaseSpec& c, const FlumeParams& p) {
   Result<FlumeScene> fs = BuildFlumeScene(c, p);
   if (!fs.ok()) return fs.status();
+  // The step and the step count as demd estimates them; the spheres as built.
+  const CaseSize size = EstimateSize(c.stone_pct, p);
   CostEstimate e;
   e.spheres = 4 * (fs->fine_bodies + fs->coarse_bodies);
-  const double r_min = 0.5 * p.fine_diameter_m;
-  e.time_step = p.rayleigh_fraction *
-                RayleighTime(r_min, p.density_kg_m3, p.shear_modulus_pa, p.poisson_ratio);
-  e.steps = std::lround((p.settle_max_time_s + p.max_run_time_s) / e.time_step);
+  e.time_step = size.time_step_s;
+  e.steps = std::lround(size.steps);
   e.sphere_steps = static_cast<double>(e.spheres) * e.steps;
-  e.seconds_per_thread = e.sphere_steps / kFlumeSphereStepsPerThread;
+  e.seconds_per_thread = e.sphere_steps / kSphereStepsPerThread;
   return e;
 }
 

@@ -172,6 +172,65 @@ Status FlumeParams::Validate() const {
   return Status::Ok();
 }
 
+CaseSize EstimateSize(double stone_pct, const FlumeParams& p) {
+  CaseSize s;
+  const double sigma = stone_pct / 100.0;
+  const double rf = 0.5 * p.fine_diameter_m;
+  const double mf = kFineClumpUnitVolume * rf * rf * rf * p.density_kg_m3;
+  const double mc = p.volume_ratio * mf;
+  // Doubles throughout: a density of 1e-300 asks for more bodies than a long holds.
+  s.coarse_bodies = sigma > 0 ? std::round(sigma * p.total_mass_kg / mc) : 0;
+  s.fine_bodies = sigma < 1 ? std::round((1 - sigma) * p.total_mass_kg / mf) : 0;
+  s.spheres = 4 * (s.fine_bodies + s.coarse_bodies);
+  // The Rayleigh time of the fine sphere, pi r sqrt(rho / G) / (0.1631 nu + 0.8766).
+  const double pi = 3.14159265358979323846;
+  s.time_step_s = p.rayleigh_fraction * pi * rf *
+                  std::sqrt(p.density_kg_m3 / p.shear_modulus_pa) /
+                  (0.1631 * p.poisson_ratio + 0.8766);
+  s.steps = std::round((p.settle_max_time_s + p.max_run_time_s) / s.time_step_s);
+  s.sphere_steps = s.spheres * s.steps;
+  s.memory_bytes = kBytesPerSphere * s.spheres;
+  s.seconds_per_thread = s.sphere_steps / kSphereStepsPerThread;
+  return s;
+}
+
+Status CheckSize(double stone_pct, const FlumeParams& p) {
+  // The coarse clump's volume ratio must be one a 4-sphere tetrahedral clump can have: between
+  // one sphere (edge 0: 4/3 pi rc^3) and four just touching (16/3 pi rc^3), against the fine
+  // clump's volume; 1e-4 inside, so that whatever passes here passes the worker's own solve.
+  const double pi = 3.14159265358979323846;
+  const double scale = std::pow(p.coarse_diameter_m / p.fine_diameter_m, 3) / kFineClumpUnitVolume;
+  const double ratio_lo = 4.0 / 3.0 * pi * scale, ratio_hi = 16.0 / 3.0 * pi * scale;
+  if (!(p.volume_ratio >= ratio_lo * (1 + 1e-4) && p.volume_ratio <= ratio_hi * (1 - 1e-4)))
+    return Status::InvalidArgument(
+        "volume_ratio " + Num(p.volume_ratio) + " cannot be reached with coarse_diameter_m " +
+        Num(p.coarse_diameter_m) + " and fine_diameter_m " + Num(p.fine_diameter_m) +
+        ": a 4-sphere tetrahedral coarse clump gives between " + Num(ratio_lo) +
+        " (one sphere) and " + Num(ratio_hi) + " (spheres just touching)");
+  const CaseSize s = EstimateSize(stone_pct, p);
+  const std::string what = "total_mass_kg " + Num(p.total_mass_kg) + " at density_kg_m3 " +
+                           Num(p.density_kg_m3) + " and fine_diameter_m " +
+                           Num(p.fine_diameter_m);
+  if (!(s.fine_bodies + s.coarse_bodies <= kMaxFillBodies))
+    return Status::InvalidArgument(what + " needs " + Num(s.fine_bodies + s.coarse_bodies) +
+                                   " particles; at most " + Num(kMaxFillBodies));
+  if (s.fine_bodies + s.coarse_bodies == 0)
+    return Status::InvalidArgument("total_mass_kg " + Num(p.total_mass_kg) +
+                                   " is less than half of one particle");
+  if (!(s.spheres <= kMaxSpheres))
+    return Status::InvalidArgument(what + " needs " + Num(s.spheres) + " spheres (about " +
+                                   Num(std::round(s.memory_bytes / 1e9)) +
+                                   " GB of memory); at most " + Num(kMaxSpheres));
+  if (!(s.sphere_steps <= kMaxSphereSteps))
+    return Status::InvalidArgument(
+        what + ", settle_max_time_s + max_run_time_s " +
+        Num(p.settle_max_time_s + p.max_run_time_s) + " s at a step of " + Num(s.time_step_s) +
+        " s need up to " + Num(s.sphere_steps) + " sphere-steps (about " +
+        Num(std::round(s.seconds_per_thread / 86400)) + " days on one thread); at most " +
+        Num(kMaxSphereSteps));
+  return Status::Ok();
+}
+
 const std::vector<Preset>& Presets() {
   static const std::vector<Preset> presets = MakePresets();
   return presets;

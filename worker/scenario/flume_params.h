@@ -62,6 +62,42 @@ struct FlumeParams {
   Status Validate() const;
 };
 
+// A case's replicate is at most 1e6 and its packing seed at most 2^53 (exact in a JSON
+// number), in case files and at demd alike.
+inline constexpr int kMaxReplicate = 1000000;
+inline constexpr long long kMaxSeed = 1LL << 53;
+
+// What a case implies, from its numbers alone (no clump is built): demd refuses at submission
+// what the worker would refuse before allocating, with the same figures.
+struct CaseSize {
+  double fine_bodies = 0, coarse_bodies = 0;  // the fill's clumps (rounded to whole bodies)
+  double spheres = 0;                         // 4 per clump
+  double time_step_s = 0;                     // rayleigh_fraction x the fine sphere's Rayleigh time
+  double steps = 0;                           // upper bound: settle cap + run cap
+  double sphere_steps = 0;
+  double memory_bytes = 0;                    // kBytesPerSphere per sphere
+  double seconds_per_thread = 0;              // at kSphereStepsPerThread (an upper bound)
+};
+// A fine clump (four spheres of radius r, a regular tetrahedron of edge r) has the union volume
+// kFineClumpUnitVolume r^3 (the engine's clump integration; FlumeTest checks the value), and a
+// coarse one volume_ratio times a fine one's.
+inline constexpr double kFineClumpUnitVolume = 11.16633501;
+// A flume case's resident memory per sphere: 72 MB at 56k spheres (medium 45/30) measured,
+// rounded up.
+inline constexpr double kBytesPerSphere = 1500;
+// Sphere-steps per second and thread of a flume run on the project's machine (measured with
+// the quick preset; an estimate is only as good as this figure on another machine).
+inline constexpr double kSphereStepsPerThread = 5e6;
+// Limits: at most 1e8 clumps in a fill (the insertion's), 1e7 spheres (about 15 GB), 1e13
+// sphere-steps (23 days on one thread; the paper preset at 45/30 is 3e12).
+inline constexpr double kMaxFillBodies = 1e8;
+inline constexpr double kMaxSpheres = 1e7;
+inline constexpr double kMaxSphereSteps = 1e13;
+CaseSize EstimateSize(double stone_pct, const FlumeParams& p);
+// InvalidArgument when the size passes a limit (or holds no particle), naming the fields that
+// set it, the estimate and the limit. `p` must be valid (FlumeParams::Validate).
+Status CheckSize(double stone_pct, const FlumeParams& p);
+
 // A named set of changes to Table 1.
 struct Preset {
   std::string name;
