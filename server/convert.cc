@@ -15,6 +15,7 @@ grpc::Status ToGrpcStatus(const Status& s) {
       return {grpc::StatusCode::FAILED_PRECONDITION, s.message()};
     case Status::Code::kIoError:
     case Status::Code::kInternal: return {grpc::StatusCode::INTERNAL, s.message()};
+    case Status::Code::kCancelled: return {grpc::StatusCode::CANCELLED, s.message()};
   }
   return {grpc::StatusCode::UNKNOWN, s.message()};
 }

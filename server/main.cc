@@ -169,6 +169,11 @@ int main(int argc, char** argv) {
   const int lock_fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
   if (lock_fd < 0 || flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
     return Die(flags.data + " is in use by another demd (" + lock_path + " is locked)", 2);
+  // The folder itself is locked too: a deleted demd.lock let a second demd lock a new file of
+  // that name and serve the same data (demd.lock stays for demds of earlier releases).
+  const int dir_fd = open(flags.data.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd < 0 || flock(dir_fd, LOCK_EX | LOCK_NB) != 0)
+    return Die(flags.data + " is in use by another demd (the folder is locked)", 2);
 
   TokenTable tokens;
   std::string token_text, token_source;

@@ -59,6 +59,10 @@ CREATE TABLE progress_history (
 );
 CREATE INDEX progress_by_case ON progress_history(case_id, at_ms);
 )sql",
+    // 2: hand-backs counted, so that a case handed back over and over uses up its attempts.
+    R"sql(
+ALTER TABLE cases ADD COLUMN handbacks INTEGER NOT NULL DEFAULT 0;
+)sql",
 };
 
 constexpr char kCaseColumns[] =
@@ -217,6 +221,25 @@ Result<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& 
                              "PRAGMA foreign_keys=ON"}) {
     Status st = store->Exec(pragma);
     if (!st.ok()) return Status::IoError(path + ": " + st.message());
+  }
+  // A damaged file is not served: what it answers could be wrong or lost at the next write.
+  // quick_check reads every page (about a second per 100 MB) but skips the index-content
+  // comparison of integrity_check.
+  {
+    Stmt check(db, "PRAGMA quick_check(5)");
+    Status cst;
+    std::string problems;
+    while (check.Next(&cst)) {
+      const std::string row = check.ColText(0);
+      if (row == "ok") break;
+      problems += (problems.empty() ? "" : "; ") + row;
+    }
+    if (!cst.ok() && problems.empty()) problems = cst.message();
+    if (!problems.empty())
+      return Status::FailedPrecondition(
+          path + " fails SQLite's integrity check (" + problems +
+          "); demd will not serve it. Restore a backup, or salvage it with `sqlite3 " + path +
+          " .recover | sqlite3 NEW.sqlite` and move NEW.sqlite in its place");
   }
   Status st = store->Migrate();
   if (!st.ok()) return Status::IoError(path + ": " + st.message());
@@ -591,6 +614,13 @@ Result<CaseRecord> SqliteJobStore::EndLease(int64_t id, CaseState next, const st
   return GetCaseLocked(id);
 }
 
+int SqliteJobStore::HandbacksOf(int64_t case_id) {
+  Stmt q(db_, "SELECT handbacks FROM cases WHERE id = ?");
+  q.Int(1, case_id);
+  Status st;
+  return q.Next(&st) ? static_cast<int>(q.ColInt(0)) : 0;
+}
+
 Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& lease_id,
                                         const std::string& reason, FailKind kind,
                                         int max_attempts, int64_t now) {
@@ -607,8 +637,13 @@ Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& leas
     error = "cancelled";
   } else if (kind == FailKind::kPermanent) {
     next = CaseState::kFailed;
-  } else if (kind == FailKind::kHandback) {
-    Stmt u(db_, "UPDATE cases SET attempts = attempts - 1 WHERE id = ? AND attempts > 0");
+  } else if (kind == FailKind::kHandback && HandbacksOf(case_id) < kFreeHandbacks) {
+    // A worker that stops on purpose does not use up an attempt, the first kFreeHandbacks
+    // times; later hand-backs count as attempts (below), so that a case handed back over and
+    // over by a faulty or hostile worker ends instead of circling for ever.
+    Stmt u(db_,
+           "UPDATE cases SET attempts = MAX(attempts - 1, 0), handbacks = handbacks + 1"
+           " WHERE id = ?");
     u.Int(1, case_id);
     DEM_RETURN_IF_ERROR(u.Run());
   } else if (c->attempts >= max_attempts) {

@@ -25,6 +25,8 @@ class SqliteJobStore final : public JobStore {
 
   // The schema version this build writes (the number of migrations).
   static int SchemaVersion();
+  // Hand-backs of a case that do not use up an attempt; each later one counts as an attempt.
+  static constexpr int kFreeHandbacks = 10;
 
   Result<SubmitOutcome> AddCase(const NewCase& c, const std::string& key, int64_t now) override;
   Result<SubmitOutcome> AddSweep(const std::string& spec, const std::vector<NewCase>& cases,
@@ -61,6 +63,7 @@ class SqliteJobStore final : public JobStore {
   Status Exec(const char* sql);
   Status Migrate();
   Result<CaseRecord> GetCaseLocked(int64_t id);
+  int HandbacksOf(int64_t case_id);
   // Sets a leased case's next state and error, clears the lease; returns the case as it is.
   Result<CaseRecord> EndLease(int64_t id, CaseState next, const std::string& error, int64_t now);
   Result<std::vector<CaseRecord>> CasesWhere(const std::string& where, int64_t a, int64_t b,

@@ -224,10 +224,14 @@ int RunCommand(const std::vector<std::string>& args) {
     return kExitBadInput;
   }
   dem::Result<dem::scene::BuiltScene> built =
-      dem::scene::BuildSimulation(*scene, {.threads = threads});
+      dem::scene::BuildSimulation(*scene, {.threads = threads},
+                                  [] { return g_interrupted != 0; });
   if (!built.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", built.status().message().c_str());
-    return built.status().code() == dem::Status::Code::kInternal ? kExitFailure : kExitBadInput;
+    const dem::Status::Code code = built.status().code();
+    return code == dem::Status::Code::kInternal || code == dem::Status::Code::kCancelled
+               ? kExitFailure
+               : kExitBadInput;
   }
   dem::scene::RunnerOptions ro;
   ro.out_dir = out_dir;

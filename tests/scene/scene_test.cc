@@ -239,6 +239,24 @@ TEST(InsertionTest, MassPlacesTheTargetWithinOneBody) {
   EXPECT_LE(WorstOverlap(*b->sim), 0.0);
 }
 
+// 18.10: a worker told to stop while it placed millions of clumps kept on for over 40 s. The
+// placement polls every 256 bodies and stops with Cancelled, saying how far it got.
+TEST(InsertionTest, PlacementStopsOnRequestWithinAFewHundredBodies) {
+  Result<Scene> s = Parse(Patch(kBase, "\"count\": 200", "\"count\": 600"));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  int polls = 0;
+  Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1}, [&] { return ++polls == 2; });
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), Status::Code::kCancelled);
+  EXPECT_NE(b.status().message().find("stopped on request after placing 256 of 600 bodies"),
+            std::string::npos)
+      << b.status().message();
+  EXPECT_EQ(polls, 2);
+  polls = 0;
+  ASSERT_TRUE(BuildSimulation(*s, {.threads = 1}, [&] { return ++polls > 10; }).ok());
+  EXPECT_EQ(polls, 3);  // at bodies 0, 256 and 512
+}
+
 TEST(InsertionTest, MixPlacesEachShareWithinOneBodyAndUsesItsGroups) {
   const std::string mix =
       "\"templates\": [{\"template\": \"ball\", \"mass_fraction\": 0.7, \"group\": 0}, "

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <filesystem>
+#include <fstream>
 #include <set>
 #include <thread>
 
@@ -181,6 +182,33 @@ TEST_F(StoreTest, CompleteStoresTheResultOnceAndFailDecidesRetry) {
   EXPECT_EQ(store_->GetResult(b->id).status().code(), Status::Code::kNotFound);
 }
 
+// 18.10: a hand-back did not use up an attempt, so a worker handing a case back over and over
+// kept it circling for ever. The first kFreeHandbacks are free; each later one is an attempt.
+TEST_F(StoreTest, ACaseHandedBackOverAndOverUsesUpItsAttempts) {
+  auto a = store_->AddCase(Case(45, 30), "", 0);
+  int64_t now = 10;
+  for (int i = 0; i < SqliteJobStore::kFreeHandbacks; ++i) {
+    auto l = store_->LeaseNext("w", now, 1000);
+    ASSERT_TRUE(l.ok() && l->has_value());
+    auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,
+                          3, ++now);
+    ASSERT_TRUE(f.ok());
+    EXPECT_EQ(f->state, CaseState::kQueued) << i;
+    EXPECT_EQ(f->attempts, 0) << i;
+  }
+  for (int attempt = 1; attempt <= 3; ++attempt) {
+    auto l = store_->LeaseNext("w", now, 1000);
+    ASSERT_TRUE(l.ok() && l->has_value());
+    EXPECT_EQ((*l)->attempts, attempt);
+    auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,
+                          3, ++now);
+    ASSERT_TRUE(f.ok());
+    EXPECT_EQ(f->state, attempt < 3 ? CaseState::kQueued : CaseState::kFailed) << attempt;
+  }
+  EXPECT_NE(store_->GetCase(a->id)->error.find("no retry left"), std::string::npos)
+      << store_->GetCase(a->id)->error;
+}
+
 TEST_F(StoreTest, CancelEndsQueuedCasesAndFlagsRunningOnes) {
   auto sweep = store_->AddSweep("s", {Case(30, 0), Case(45, 0), Case(65, 0)}, "", 0);
   auto running = store_->LeaseNext("w", 10, 1000);
@@ -211,8 +239,52 @@ TEST_F(StoreTest, RefusesADatabaseFromANewerDemd) {
   auto s = SqliteJobStore::Open(path_);
   ASSERT_FALSE(s.ok());
   EXPECT_NE(s.status().message().find("newer"), std::string::npos) << s.status().message();
-  ASSERT_EQ(std::system(("sqlite3 " + path_ + " 'PRAGMA user_version=1'").c_str()), 0);
+  ASSERT_EQ(std::system(("sqlite3 " + path_ + " 'PRAGMA user_version=" +
+                          std::to_string(SqliteJobStore::SchemaVersion()) + "'")
+                             .c_str()),
+            0);
   Reopen();
+}
+
+// A database of schema 1 (before hand-backs were counted) gains the column, its cases kept.
+TEST_F(StoreTest, ASchemaOneDatabaseIsMigrated) {
+  auto a = store_->AddCase(Case(45, 30), "", 0);
+  store_.reset();
+  ASSERT_EQ(std::system(("sqlite3 " + path_ +
+                         " 'ALTER TABLE cases DROP COLUMN handbacks; PRAGMA user_version=1'")
+                            .c_str()),
+            0);
+  Reopen();
+  EXPECT_EQ(store_->GetCase(a->id)->slope_deg, 45);
+  auto l = store_->LeaseNext("w", 10, 1000);
+  ASSERT_TRUE(l.ok() && l->has_value());
+  EXPECT_TRUE(store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback, 3,
+                           20)
+                  .ok());
+}
+
+// 18.10: a database that fails SQLite's integrity check was served without a word.
+TEST_F(StoreTest, ADamagedDatabaseIsRefusedWithWhatToDo) {
+  for (int i = 0; i < 400; ++i) ASSERT_TRUE(store_->AddCase(Case(45, i % 100), "", i).ok());
+  store_.reset();
+  ASSERT_EQ(std::system(("sqlite3 " + path_ + " 'PRAGMA wal_checkpoint(TRUNCATE)'").c_str()), 0);
+  const auto size = std::filesystem::file_size(path_);
+  ASSERT_GT(size, 16 * 4096u);
+  {
+    // Garbage over the cell pointers of every page after the schema's: the b-trees of the
+    // cases table and its indexes.
+    std::fstream f(path_, std::ios::in | std::ios::out | std::ios::binary);
+    const std::string junk(1000, '\xA5');
+    for (size_t page = 2; page < size / 4096; ++page) {
+      f.seekp(static_cast<std::streamoff>(page * 4096 + 8));
+      f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+    }
+  }
+  auto s = SqliteJobStore::Open(path_);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("fails SQLite's integrity check"), std::string::npos)
+      << s.status().message();
+  EXPECT_NE(s.status().message().find(".recover"), std::string::npos) << s.status().message();
 }
 
 }  // namespace

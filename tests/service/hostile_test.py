@@ -16,7 +16,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from harness import DEMD, WORKER, stubs, wait_for  # noqa: E402
+from harness import DEMD, WORKER, free_port, stubs, wait_for  # noqa: E402
 from service_test import ServiceCase  # noqa: E402
 
 import grpc  # noqa: E402
@@ -188,6 +188,17 @@ class HostileTest(ServiceCase):
             self.assertIn("(1048578 bytes)" if want == "id" else "(1048576 bytes)",
                           cm.exception.details())
             self.assertLess(len(cm.exception.details()), 300)
+
+    def test_a_second_demd_is_refused_even_when_demd_lock_was_deleted(self):
+        # 18.10: deleting demd.lock let a second demd lock a new file of that name and serve
+        # the same data; the folder itself is locked now.
+        s = self.make("lockdel")
+        s.start_demd()
+        os.remove(os.path.join(s.data, "demd.lock"))
+        r = subprocess.run([DEMD, "--listen", "127.0.0.1:%d" % free_port(), "--data", s.data],
+                           capture_output=True, text=True, timeout=30)
+        self.assertEqual(r.returncode, 2, r.stderr)
+        self.assertIn("is in use by another demd", r.stderr)
 
     def test_a_tokens_file_naming_no_token_stops_demd(self):
         # 18.6: an empty or comments-only --tokens file started demd with every call allowed.

@@ -11,6 +11,7 @@ std::string Status::ToString() const {
     case Code::kIoError: name = "I/O error"; break;
     case Code::kFailedPrecondition: name = "failed precondition"; break;
     case Code::kInternal: name = "internal error"; break;
+    case Code::kCancelled: name = "cancelled"; break;
   }
   return std::string(name) + ": " + message_;
 }

@@ -11,7 +11,15 @@ namespace dem {
 
 class Status {
  public:
-  enum class Code { kOk, kInvalidArgument, kNotFound, kIoError, kFailedPrecondition, kInternal };
+  enum class Code {
+    kOk,
+    kInvalidArgument,
+    kNotFound,
+    kIoError,
+    kFailedPrecondition,
+    kInternal,
+    kCancelled,  // stopped on request before it finished (nothing wrong with the input)
+  };
 
   Status() = default;
   static Status Ok() { return Status(); }
@@ -22,6 +30,7 @@ class Status {
     return {Code::kFailedPrecondition, std::move(msg)};
   }
   static Status Internal(std::string msg) { return {Code::kInternal, std::move(msg)}; }
+  static Status Cancelled(std::string msg) { return {Code::kCancelled, std::move(msg)}; }
 
   bool ok() const { return code_ == Code::kOk; }
   Code code() const { return code_; }

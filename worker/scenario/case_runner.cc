@@ -97,8 +97,13 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   std::filesystem::create_directories(options.out_dir, ec);
   if (ec) return Status::IoError(options.out_dir + ": cannot create: " + ec.message());
 
-  Result<scene::BuiltScene> built =
-      scene::BuildSimulation(fs->scene, {.threads = options.threads > 0 ? options.threads : -1});
+  Result<scene::BuiltScene> built = scene::BuildSimulation(
+      fs->scene, {.threads = options.threads > 0 ? options.threads : -1}, options.cancelled);
+  if (!built.ok() && built.status().code() == Status::Code::kCancelled) {
+    CaseResult stopped;  // stopped while placing the fill: nothing to resume but the case
+    stopped.stop_reason = "cancelled";
+    return stopped;
+  }
   if (!built.ok()) return built.status();
 
   const analysis::DepositOptions dep = FlumeDepositOptions(p);

@@ -168,6 +168,10 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
   const char* axis = "xyz";
   std::vector<Eigen::Vector3d> sphere_centers;
   for (size_t n = 0; n < order.size(); ++n) {
+    if (n % 256 == 0 && req.cancelled && req.cancelled())
+      return Status::Cancelled(req.name + ": stopped on request after placing " +
+                               std::to_string(n) + " of " + std::to_string(order.size()) +
+                               " bodies");
     const PlacementShape& shape = req.shapes[order[n]];
     const PreparedClump& clump = *shape.clump;
     const double r = clump.bounding_radius;

@@ -15,6 +15,7 @@
 
 #include <Eigen/Dense>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -53,6 +54,9 @@ struct PlacementRequest {
   // min_gap, sites in a random order) instead of uniform at random: bounding spheres fill up
   // to pi/6 of the region against about 0.35 at random (a denser fill settles sooner).
   bool lattice = false;
+  // Polled every 256 bodies; true stops the placement with Status::Cancelled (a worker told
+  // to stop while it places millions of bodies must not keep on for a minute).
+  std::function<bool()> cancelled;
 };
 
 struct PlacementReport {

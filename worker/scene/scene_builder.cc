@@ -49,7 +49,8 @@ double PlaneHalfSize(const Scene& scene) {
   return size > 0 ? size : 1.0;
 }
 
-Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids, BuiltScene* built) {
+Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
+                    const std::function<bool()>& cancelled, BuiltScene* built) {
   Simulation& sim = *built->sim;
   // Wall primitives where they stand at t = 0 of the run (and all through settling).
   std::vector<WallPrimitive> prims = sim.primitives();
@@ -95,6 +96,7 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids, Bu
     req.max_attempts = b.max_attempts;
     req.random_orientation = b.random_orientation;
     req.lattice = b.lattice;
+    req.cancelled = cancelled;
     PlacementReport report;
     DEM_RETURN_IF_ERROR(placer.Place(req, &bodies, &report));
     built->insertion.push_back(report);
@@ -108,7 +110,8 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids, Bu
 
 }  // namespace
 
-Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& options) {
+Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& options,
+                                   const std::function<bool()>& cancelled) {
   SimulationOptions so = scene.options;
   if (options.threads >= 0) so.threads = options.threads;
   BuiltScene built;
@@ -144,7 +147,7 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     Result<int> id = sim.AddSink(scene.sinks[i]);
     if (!id.ok()) return id.status().WithPrefix(scene.source + ": sinks[" + std::to_string(i) + "]");
   }
-  DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, &built));
+  DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, cancelled, &built));
   DEM_RETURN_IF_ERROR(sim.Initialize().WithPrefix(scene.source));
   built.plane_half_size = PlaneHalfSize(scene);
   return built;

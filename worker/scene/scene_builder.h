@@ -7,6 +7,7 @@
 #ifndef DEMSVC_WORKER_SCENE_SCENE_BUILDER_H_
 #define DEMSVC_WORKER_SCENE_SCENE_BUILDER_H_
 
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -31,7 +32,9 @@ struct BuiltScene {
 
 // Errors are InvalidArgument (or the STL reader's NotFound/IoError) prefixed with the scene
 // file and the field, e.g. "scene.json: insertion[0] (fill): could not fit body 913 ...".
-Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& options = {});
+// `cancelled` is polled while bodies are placed; true stops the build with Status::Cancelled.
+Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& options = {},
+                                   const std::function<bool()>& cancelled = nullptr);
 
 }  // namespace dem::scene
 
