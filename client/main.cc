@@ -45,8 +45,9 @@ void PrintUsage(FILE* f) {
     std::fprintf(f, "  %-8s %s\n", c.name, c.summary);
   std::fprintf(f,
                "\n"
-               "connection (every command): --server HOST:PORT or $DEMCTL_SERVER (default\n"
-               "127.0.0.1:50051), --token T or $DEMCTL_TOKEN, --tls-ca FILE or $DEMCTL_TLS_CA.\n"
+               "connection (every command, before or after it): --server HOST:PORT or\n"
+               "$DEMCTL_SERVER (default 127.0.0.1:50051), --token T or $DEMCTL_TOKEN, --tls-ca\n"
+               "FILE or $DEMCTL_TLS_CA.\n"
                "\n"
                "exit status: 0 ok; 1 the case or sweep failed or was cancelled (health: not\n"
                "serving); 2 bad command line; 3 demd unreachable; 4 token missing, unknown or\n"
@@ -57,19 +58,34 @@ void PrintUsage(FILE* f) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
+  // Connection flags may come before the command too (`demctl --server H:P list`): they are
+  // handed to the command as if written after it.
+  std::vector<std::string> leading;
+  int first = 1;
+  while (first < argc) {
+    const std::string a = argv[first];
+    const bool takes_value = a == "--server" || a == "--token" || a == "--tls-ca";
+    const bool with_value = a.rfind("--server=", 0) == 0 || a.rfind("--token=", 0) == 0 ||
+                            a.rfind("--tls-ca=", 0) == 0;
+    if (!takes_value && !with_value) break;
+    leading.push_back(a);
+    if (takes_value && first + 1 < argc) leading.push_back(argv[++first]);
+    ++first;
+  }
+  if (first >= argc) {
     std::fprintf(stderr, "demctl: missing COMMAND\n\n");
     PrintUsage(stderr);
     return dem::cli::kUsage;
   }
-  const std::string name = argv[1];
+  const std::string name = argv[first];
   if (name == "-h" || name == "--help" || name == "help") {
     PrintUsage(stdout);
     return dem::cli::kOk;
   }
   for (const dem::cli::Command& c : dem::cli::Commands()) {
     if (name == c.name) {
-      std::vector<std::string> args(argv + 2, argv + argc);
+      std::vector<std::string> args(argv + first + 1, argv + argc);
+      args.insert(args.end(), leading.begin(), leading.end());
       for (std::string& a : args)
         if (a == "-h") a = "--help";
       return c.run(args);

@@ -16,7 +16,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from harness import DEMD, WORKER, free_port, stubs, wait_for  # noqa: E402
+from harness import DEMCTL, DEMD, WORKER, free_port, stubs, wait_for  # noqa: E402
 from service_test import ServiceCase  # noqa: E402
 
 import grpc  # noqa: E402
@@ -199,6 +199,26 @@ class HostileTest(ServiceCase):
                            capture_output=True, text=True, timeout=30)
         self.assertEqual(r.returncode, 2, r.stderr)
         self.assertIn("is in use by another demd", r.stderr)
+
+    def test_connection_flags_may_come_before_the_command(self):
+        # A newcomer's `demctl --server H:P list` was "unknown command '--server'".
+        s = self.make("leading")
+        s.start_demd()
+        env = dict(os.environ)
+        env.pop("DEMCTL_SERVER", None)
+        for lead in (["--server", s.addr], ["--server=" + s.addr]):
+            r = subprocess.run([DEMCTL] + lead + ["submit", "--slope", "45", "--stone", "30",
+                                                  "--preset", "tiny", "--json"],
+                               capture_output=True, text=True, env=env, timeout=60)
+            self.assertEqual(r.returncode, 0, r.stderr)
+        r = subprocess.run([DEMCTL, "--server", s.addr, "list"], capture_output=True, text=True,
+                           env=env, timeout=60)
+        self.assertEqual(r.returncode, 0, r.stderr)
+        self.assertEqual(len(r.stdout.strip().splitlines()), 2, r.stdout)
+        r = subprocess.run([DEMCTL, "--server", s.addr], capture_output=True, text=True,
+                           env=env, timeout=60)
+        self.assertEqual(r.returncode, 2)
+        self.assertIn("missing COMMAND", r.stderr)
 
     def test_a_tokens_file_naming_no_token_stops_demd(self):
         # 18.6: an empty or comments-only --tokens file started demd with every call allowed.
