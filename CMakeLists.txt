@@ -16,12 +16,20 @@ endif()
 option(DEMSVC_NATIVE "Optimise for this machine's CPU (-march=native)" OFF)
 set(DEMSVC_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined or thread")
 option(DEMSVC_BUILD_TESTS "Build the tests and benchmarks" ON)
+# libFuzzer builds of tests/fuzz (clang-14 only; tests/fuzz/run.sh): every source compiled with
+# the fuzzer's coverage instrumentation, AddressSanitizer and UBSan.
+option(DEMSVC_FUZZ "Build tests/fuzz as libFuzzer binaries (clang)" OFF)
 
 set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
 set(CMAKE_CXX_FLAGS_RELWITHDEBINFO "-O3 -g -DNDEBUG")
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(DEMSVC_NATIVE)
   add_compile_options(-march=native)
+endif()
+if(DEMSVC_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined -Wno-unknown-warning-option)
+  add_link_options(-fsanitize=address,undefined)
 endif()
 if(DEMSVC_SANITIZE)
   add_compile_options(-fsanitize=${DEMSVC_SANITIZE} -fno-omit-frame-pointer)

@@ -8,7 +8,8 @@ pkgs=(build-essential cmake ninja-build pkg-config
       libgrpc++-dev libgrpc-dev protobuf-compiler-grpc libprotobuf-dev protobuf-compiler
       libeigen3-dev libspdlog-dev libfmt-dev libsqlite3-dev sqlite3
       libgtest-dev libgmock-dev googletest libbenchmark-dev libomp-dev python3
-      python3-grpcio python3-protobuf python3-yaml yamllint openssl chromium)
+      python3-grpcio python3-protobuf python3-yaml yamllint openssl chromium
+      clang-14 libclang-rt-14-dev)
 if [ "${1:-}" = "--with-peers" ]; then pkgs+=(liggghts openmpi-bin); fi
 missing=()
 for p in "${pkgs[@]}"; do

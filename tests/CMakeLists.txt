@@ -54,3 +54,6 @@ endforeach()
 add_test(NAME deploy.manifests COMMAND ${DEM_SERVICE_PY} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifests_test.py)
 set_tests_properties(deploy.manifests PROPERTIES TIMEOUT 120
                      ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
+
+# Fuzz targets: replayed over their corpus here, fuzzed by tests/fuzz/run.sh.
+add_subdirectory(fuzz)

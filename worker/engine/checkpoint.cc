@@ -3,6 +3,7 @@
 // neighbour lists (their order fixes the summation order) and every contact history are saved.
 #include <array>
 #include <cerrno>
+#include <cmath>
 #include <cstddef>
 #include <climits>
 #include <limits>
@@ -90,6 +91,30 @@ void UnpackRawBodies(const std::vector<RawBodyRef>& in, std::vector<BodyRef>* v)
 // sphere's material, group and species, unchecked: a file that does not tie them together is
 // refused. Each body names its spheres (a free sphere, or a clump's run of them), each sphere
 // and clump belongs to exactly one body, and their back references agree.
+// Every double of every element finite and, for positions, within kMaxCoordinate of the
+// origin: a checkpoint of NaN or 1e300 positions loaded, and the next rebuild's cell indices
+// (a double's floor turned into an int) were undefined behaviour (found by tests/fuzz).
+constexpr double kMaxCoordinate = 1e9;  // m
+template <class T>
+bool AllFinite(const std::vector<T>& v, double bound = std::numeric_limits<double>::max()) {
+  static_assert(sizeof(T) % sizeof(double) == 0 && std::is_trivially_copyable_v<T>);
+  for (const T& e : v) {
+    double d[sizeof(T) / sizeof(double)];
+    std::memcpy(d, &e, sizeof(T));
+    for (double x : d)
+      if (!(std::abs(x) <= bound)) return false;  // NaN fails too
+  }
+  return true;
+}
+
+bool KinematicsFinite(const std::vector<SphereKin>& k) {
+  for (const SphereKin& e : k)
+    if (!(std::isfinite(e.v.x) && std::isfinite(e.v.y) && std::isfinite(e.v.z) &&
+          std::isfinite(e.w.x) && std::isfinite(e.w.y) && std::isfinite(e.w.z)))
+      return false;
+  return true;
+}
+
 bool ConsistentBodies(const Engine& e, int64_t next_id) {
   const long n = static_cast<long>(e.s.size()), m = static_cast<long>(e.c.size());
   const long nb = static_cast<long>(e.bodies.size());
@@ -304,8 +329,19 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   }
   bool ranges_ok = thread_begin.empty() || (thread_begin.front() == 0 && thread_begin.back() == n);
   for (size_t t = 1; t < thread_begin.size(); ++t) ranges_ok &= thread_begin[t] >= thread_begin[t - 1];
-  const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0 &&
-                  ConsistentBodies(*this, next_id);
+  const bool finite =
+      std::isfinite(time) && std::isfinite(saved_dt) && AllFinite(s.p, kMaxCoordinate) &&
+      KinematicsFinite(s.k) && AllFinite(s.load) && AllFinite(s.offset) && AllFinite(s.mass) &&
+      AllFinite(s.inv_mass) && AllFinite(s.inv_inertia) && AllFinite(s.body_offset) &&
+      AllFinite(c.mass) && AllFinite(c.inertia) && AllFinite(c.x, kMaxCoordinate) &&
+      AllFinite(c.v) && AllFinite(c.w) && AllFinite(c.ang_mom) && AllFinite(c.f) &&
+      AllFinite(c.t) && AllFinite(q) && AllFinite(wall_offset_at_build, kMaxCoordinate);
+  // (x_at_build may hold +inf, "rebuild at the next step"; never NaN, which no move exceeds.)
+  bool build_ok = true;
+  for (const Vec3& v : x_at_build)
+    build_ok &= !(std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z));
+  const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0 && finite &&
+                  build_ok && ConsistentBodies(*this, next_id);
   static_assert(std::is_trivially_copyable_v<SinkCount>);
   std::fclose(f);
   if (!ok) {

@@ -10,6 +10,17 @@
 namespace dem {
 namespace {
 
+// floor(v) as a cell index, clamped to +-2^30 (NaN to the lower end): a double past an int's
+// range made the conversion undefined (a blown-up or corrupt state; found by tests/fuzz).
+// Clamped spheres share the outermost cells, which costs time, never a missed pair.
+inline int CellIndex(double v) {
+  constexpr double kLimit = 1073741824.0;  // 2^30
+  const double f = std::floor(v);
+  if (!(f > -kLimit)) return -static_cast<int>(kLimit);
+  if (!(f < kLimit)) return static_cast<int>(kLimit);
+  return static_cast<int>(f);
+}
+
 struct Cell {
   int x, y, z;
   bool operator==(const Cell& o) const { return x == o.x && y == o.y && z == o.z; }
@@ -59,9 +70,7 @@ struct Level {
   std::vector<Item> items;
 
   Cell CellOf(Vec3 p) const {
-    return {static_cast<int>(std::floor(p.x * inv_cell)),
-            static_cast<int>(std::floor(p.y * inv_cell)),
-            static_cast<int>(std::floor(p.z * inv_cell))};
+    return {CellIndex(p.x * inv_cell), CellIndex(p.y * inv_cell), CellIndex(p.z * inv_cell)};
   }
   int Find(Cell cc) const {
     for (uint32_t h = HashCell(cc.x, cc.y, cc.z, bits);; h = (h + 1) & mask) {

@@ -17,8 +17,9 @@
 // Which widths this build has. The generic x86-64 build (SSE2) adds AVX2 and AVX-512 regions
 // and picks at run time. A build that already targets AVX or wider for everything
 // (DEMSVC_NATIVE) has one width, the widest its flags allow; so does a non-x86 build (2 lanes
-// of the compiler's generic vectors).
-#if defined(__x86_64__) && !defined(__AVX__)
+// of the compiler's generic vectors), and a clang build (tests/fuzz: clang does not take the
+// `#pragma GCC target` regions), which has the SSE2 kernel only.
+#if defined(__x86_64__) && !defined(__AVX__) && !defined(__clang__)
 #define DEMSVC_DISPATCH_X86 1
 #define DEMSVC_LANES 2
 #define DEMSVC_BASE_LEVEL kSse2

@@ -18,6 +18,16 @@ inline uint64_t CellKey(int64_t x, int64_t y, int64_t z) {
          ((static_cast<uint64_t>(z) & m) << 42);
 }
 
+// floor(v) clamped to +-2^40 (NaN to the lower end): the conversion of a blown-up sphere's
+// coordinate was undefined. The grid's cells are within the walls' reach, far inside.
+inline int64_t GridIndex(double v) {
+  constexpr double kLimit = 1099511627776.0;  // 2^40
+  const double f = std::floor(v);
+  if (!(f > -kLimit)) return -static_cast<int64_t>(kLimit);
+  if (!(f < kLimit)) return static_cast<int64_t>(kLimit);
+  return static_cast<int64_t>(f);
+}
+
 bool Near(const WallPrimitive& p, Vec3 off, Vec3 x, double reach) {
   if (p.kind == PrimitiveKind::kPlane) return Dot(x - (p.a + off), p.n) < reach;
   TriangleFeature f;
@@ -134,9 +144,8 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
         if (Near(prims[t.p], wall_offset[prims[t.p].wall], xi, reach)) row.push_back(t.p);
       }
       if (use_grid) {
-        const auto it = grid.find(CellKey(static_cast<int64_t>(std::floor(x[i].x * inv_h)),
-                                          static_cast<int64_t>(std::floor(x[i].y * inv_h)),
-                                          static_cast<int64_t>(std::floor(x[i].z * inv_h))));
+        const auto it = grid.find(
+            CellKey(GridIndex(x[i].x * inv_h), GridIndex(x[i].y * inv_h), GridIndex(x[i].z * inv_h)));
         if (it != grid.end())
           for (int p : it->second)
             if (Near(prims[p], wall_offset[prims[p].wall], x[i], reach)) row.push_back(p);
