@@ -50,6 +50,14 @@ foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:D
                        ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
 endforeach()
 
+# The soak test's short version: 20 s of chaos (a worker SIGKILLed every 5 s, demd every 8 s)
+# under submitting, watching, cancelling and downloading clients; nothing lost or duplicated.
+add_test(NAME service.Soak
+         COMMAND ${DEM_SERVICE_PY} ${CMAKE_CURRENT_SOURCE_DIR}/service/soak.py --seconds 20
+                 --max-cases 12 --kill-worker-every 5 --kill-demd-every 8 --drain-seconds 240)
+set_tests_properties(service.Soak PROPERTIES TIMEOUT 400
+                     ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
+
 # The deployment files (compose, Kubernetes) against the code's flags, ports and names.
 add_test(NAME deploy.manifests COMMAND ${DEM_SERVICE_PY} ${CMAKE_CURRENT_SOURCE_DIR}/deploy/manifests_test.py)
 set_tests_properties(deploy.manifests PROPERTIES TIMEOUT 120
