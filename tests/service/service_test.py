@@ -172,7 +172,10 @@ class ShutdownTest(ServiceCase):
         s.start_demd()
         cid = s.demctl_json("submit", "--slope", "45", "--stone", "30", "--preset",
                             "tiny")["id"]
-        wait_for(lambda: self.case(s, cid)["state"] == "JOB_STATE_RUNNING", 60, "running")
+        # Stepping, not still placing the fill: a stop while placing hands the case back with
+        # nothing to resume (the placement is made again either way).
+        wait_for(lambda: int(self.case(s, cid).get("progress", {}).get("step", 0)) > 0, 60,
+                 "the case to step")
         t0 = time.time()
         self.assertEqual(s.stop_demd(signal.SIGTERM, timeout=30), 0)
         self.assertLess(time.time() - t0, 20)
