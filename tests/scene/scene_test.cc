@@ -239,6 +239,30 @@ TEST(InsertionTest, MassPlacesTheTargetWithinOneBody) {
   EXPECT_LE(WorstOverlap(*b->sim), 0.0);
 }
 
+// Issue 18: what a scene implies is refused before a body is placed, with the estimate and
+// the limit: 6 million two-sphere clumps (1.2e7 spheres), or 200 balls for 1e9 s.
+TEST(InsertionTest, AScenePastTheLimitsIsRefusedBeforePlacing) {
+  Result<Scene> s = Parse(Patch(Patch(kBase, "\"count\": 200", "\"count\": 6000000"),
+                                "\"template\": \"ball\", \"count\"",
+                                "\"template\": \"pair\", \"count\""));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  int polls = 0;
+  Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1}, [&] { return ++polls < 0; });
+  ASSERT_FALSE(b.ok());
+  EXPECT_EQ(b.status().code(), Status::Code::kInvalidArgument);
+  EXPECT_NE(b.status().message().find("ask for 1.2e+07 spheres (about 18 GB of memory); at most "
+                                      "1e+07"),
+            std::string::npos)
+      << b.status().message();
+  EXPECT_EQ(polls, 0);  // refused before the placement began
+  s = Parse(Patch(kBase, "\"run\": {\"time\": 0.01}", "\"run\": {\"time\": 1e9}"));
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  b = BuildSimulation(*s, {.threads = 1});
+  ASSERT_FALSE(b.ok());
+  EXPECT_NE(b.status().message().find("sphere-steps; at most 1e+13"), std::string::npos)
+      << b.status().message();
+}
+
 // 18.10: a worker told to stop while it placed millions of clumps kept on for over 40 s. The
 // placement polls every 256 bodies and stops with Cancelled, saying how far it got.
 TEST(InsertionTest, PlacementStopsOnRequestWithinAFewHundredBodies) {
@@ -292,7 +316,8 @@ TEST(InsertionTest, ABlockThatCannotFitSaysWhichAndHowMany) {
 }
 
 // Issue 18.1: 1e300 kg of 8.4e-5 kg balls is 1.2e304 bodies, past a long's range; lround's
-// overflow came back negative, passed the 1e8 check and aborted in vector::insert.
+// overflow came back negative, passed the 1e8 check and aborted in vector::insert. The
+// scene's size check refuses it first now (the placer's own check stays behind it).
 TEST(InsertionTest, AMassNeedingMoreBodiesThanALongHoldsIsRefused) {
   for (const char* mass : {"\"mass\": 1e300", "\"mass\": 1e10"}) {
     Result<Scene> s = Parse(Patch(kBase, "\"count\": 200", mass));
@@ -300,7 +325,9 @@ TEST(InsertionTest, AMassNeedingMoreBodiesThanALongHoldsIsRefused) {
     Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1});
     ASSERT_FALSE(b.ok()) << mass;
     EXPECT_EQ(b.status().code(), Status::Code::kInvalidArgument);
-    EXPECT_NE(b.status().message().find("needs more than 1e8 bodies"), std::string::npos)
+    EXPECT_NE(b.status().message().find("spheres (about"), std::string::npos)
+        << b.status().message();
+    EXPECT_NE(b.status().message().find("at most 1e+07"), std::string::npos)
         << b.status().message();
   }
 }

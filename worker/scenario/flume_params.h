@@ -10,6 +10,7 @@
 #include <string_view>
 #include <vector>
 
+#include "worker/engine/limits.h"
 #include "worker/engine/status.h"
 
 namespace dem::scenario {
@@ -82,17 +83,12 @@ struct CaseSize {
 // kFineClumpUnitVolume r^3 (the engine's clump integration; FlumeTest checks the value), and a
 // coarse one volume_ratio times a fine one's.
 inline constexpr double kFineClumpUnitVolume = 11.16633501;
-// A flume case's resident memory per sphere: 72 MB at 56k spheres (medium 45/30) measured,
-// rounded up.
-inline constexpr double kBytesPerSphere = 1500;
 // Sphere-steps per second and thread of a flume run on the project's machine (measured with
 // the quick preset; an estimate is only as good as this figure on another machine).
 inline constexpr double kSphereStepsPerThread = 5e6;
-// Limits: at most 1e8 clumps in a fill (the insertion's), 1e7 spheres (about 15 GB), 1e13
-// sphere-steps (23 days on one thread; the paper preset at 45/30 is 3e12).
+// Limits: at most 1e8 clumps in a fill (the insertion's), and the engine's (worker/engine/
+// limits.h: 1e7 spheres, 1e13 sphere-steps).
 inline constexpr double kMaxFillBodies = 1e8;
-inline constexpr double kMaxSpheres = 1e7;
-inline constexpr double kMaxSphereSteps = 1e13;
 CaseSize EstimateSize(double stone_pct, const FlumeParams& p);
 // InvalidArgument when the size passes a limit (or holds no particle), naming the fields that
 // set it, the estimate and the limit. `p` must be valid (FlumeParams::Validate).

@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <limits>
 
+#include "worker/engine/engine.h"
+#include "worker/engine/limits.h"
 #include "worker/engine/stl_reader.h"
 #include "worker/scene/json_reader.h"
 
@@ -47,6 +51,51 @@ double PlaneHalfSize(const Scene& scene) {
       size = std::max({size, 2 * Norm(w.half_u), 2 * Norm(w.half_v)});
   }
   return size > 0 ? size : 1.0;
+}
+
+// A figure for a message, to three digits ("1.2e+07").
+std::string Short(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3g", v);
+  return buf;
+}
+
+// What the scene implies, refused before a body is placed: the spheres its insertion blocks
+// ask for (a block's count, or its mass over each template's) and the sphere-steps of its
+// stages at the engine's step (the Rayleigh time of the smallest sphere, or the scene's own).
+// A hostile or mistaken scene (a million 10,000-sphere clumps) ran the worker out of memory.
+Status CheckSceneSize(const Scene& scene, const Simulation& sim,
+                      const std::vector<int>& template_ids) {
+  double spheres = 0, t_min = std::numeric_limits<double>::infinity();
+  for (const InsertionBlock& b : scene.insertion) {
+    for (const InsertionComponent& c : b.components) {
+      const int ti = scene.FindTemplate(c.template_name);
+      const PreparedClump& pc = sim.prepared_template(template_ids[ti]);
+      const double n = b.count > 0 ? static_cast<double>(b.count)
+                                   : c.mass_fraction * b.mass / pc.props.mass;
+      spheres += n * static_cast<double>(pc.radii.size());
+      const int mi = scene.FindMaterial(scene.templates[ti].material);
+      const Material& m = scene.materials[mi >= 0 ? mi : 0];
+      for (double r : pc.radii)
+        t_min = std::min(t_min, RayleighTime(r, m.density, m.shear_modulus, m.poisson_ratio));
+    }
+  }
+  if (!(spheres <= kMaxSpheres))
+    return Status::InvalidArgument(
+        scene.source + ": insertion: the blocks ask for " + Short(spheres) +
+        " spheres (about " + Short(std::round(spheres * kBytesPerSphere / 1e9)) +
+        " GB of memory); at most " + Short(kMaxSpheres));
+  const double dt = scene.options.time_step > 0 ? scene.options.time_step
+                                                : scene.options.rayleigh_fraction * t_min;
+  const double run = std::isfinite(scene.run.time) ? scene.run.time : scene.run.max_time;
+  const double total = (scene.settle.enabled ? scene.settle.max_time : 0.0) + run;
+  const double sphere_steps = spheres * total / dt;
+  if (dt > 0 && !(sphere_steps <= kMaxSphereSteps))
+    return Status::InvalidArgument(
+        scene.source + ": stages: " + Short(total) + " s at a step of " +
+        Short(dt) + " s with " + Short(spheres) + " spheres need up to " +
+        Short(sphere_steps) + " sphere-steps; at most " + Short(kMaxSphereSteps));
+  return Status::Ok();
 }
 
 Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
@@ -147,6 +196,7 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     Result<int> id = sim.AddSink(scene.sinks[i]);
     if (!id.ok()) return id.status().WithPrefix(scene.source + ": sinks[" + std::to_string(i) + "]");
   }
+  DEM_RETURN_IF_ERROR(CheckSceneSize(scene, sim, template_ids));
   DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, cancelled, &built));
   DEM_RETURN_IF_ERROR(sim.Initialize().WithPrefix(scene.source));
   built.plane_half_size = PlaneHalfSize(scene);
