@@ -234,7 +234,10 @@ Result<std::unique_ptr<SqliteJobStore>> SqliteJobStore::Open(const std::string& 
       if (row == "ok") break;
       problems += (problems.empty() ? "" : "; ") + row;
     }
-    if (!cst.ok() && problems.empty()) problems = cst.message();
+    // Only the check's rows say the file is damaged; the check failing to run (busy, I/O, out
+    // of memory) is an error of its own, not a reason to advise a recovery.
+    if (!cst.ok() && problems.empty())
+      return Status::IoError(path + ": the integrity check could not run: " + cst.message());
     if (!problems.empty())
       return Status::FailedPrecondition(
           path + " fails SQLite's integrity check (" + problems +

@@ -1,5 +1,7 @@
 #include "server/validate.h"
 
+#include <google/protobuf/unknown_field_set.h>
+
 #include <cmath>
 #include <sstream>
 
@@ -29,6 +31,14 @@ Result<scenario::FlumeParams> ParamsOf(const v1::CaseSpec& c, const std::string&
   }
   scenario::FlumeParams params = preset->params;
   const google::protobuf::Message& o = c.overrides();
+  // An override this demd does not know (a newer client's) is refused, not dropped: the case
+  // would run with the preset's value instead of the one asked for.
+  const google::protobuf::UnknownFieldSet& unknown = o.GetReflection()->GetUnknownFields(o);
+  if (!unknown.empty())
+    return Status::InvalidArgument(p + "overrides holds field number " +
+                                   std::to_string(unknown.field(0).number()) +
+                                   ", unknown to this demd (an override of a newer release?); "
+                                   "upgrade demd or leave it out");
   const google::protobuf::Reflection* r = o.GetReflection();
   const google::protobuf::Descriptor* d = o.GetDescriptor();
   for (int i = 0; i < d->field_count(); ++i) {

@@ -7,6 +7,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -119,7 +120,12 @@ struct RunFlags {
 
 // After a run the user stopped: where its resume point is and how to carry on.
 int Interrupted(const RunFlags& f) {
-  if (f.resume_every > 0) {
+  const dem::Result<dem::scene::ResumePointInfo> point = dem::scene::ReadResumePoint(f.out_dir);
+  if (point.ok() && !point->exists) {
+    // Stopped before the first resume point (while the bodies were placed, say).
+    std::fprintf(stderr, "dem-worker: interrupted before any resume point was made; running the "
+                         "same command again starts afresh\n");
+  } else if (f.resume_every > 0) {
     std::fprintf(stderr,
                  "dem-worker: interrupted; a resume point is in %s: run the same command again "
                  "to carry on from it\n",

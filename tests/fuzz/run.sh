@@ -10,8 +10,10 @@ SECONDS_PER_TARGET=${1:-20}
 BUILD=${FUZZ_BUILD_DIR:-build-fuzz}
 JOBS=${JOBS:-2}
 if ! command -v clang++-14 > /dev/null; then
-  echo "fuzz: SKIPPED (clang++-14 is not installed: deploy/install-deps.sh installs it)"
-  exit 0
+  # deploy/install-deps.sh installs it: missing, the fuzzing did not run, and CI must say so.
+  echo "fuzz: clang++-14 is not installed (deploy/install-deps.sh installs it)"
+  [ "${FUZZ_OPTIONAL:-0}" = 1 ] && { echo "fuzz: SKIPPED (FUZZ_OPTIONAL=1)"; exit 0; }
+  exit 1
 fi
 cmake -S . -B "$BUILD" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DDEMSVC_FUZZ=ON \
   -DCMAKE_C_COMPILER=clang-14 -DCMAKE_CXX_COMPILER=clang++-14 > "$BUILD.cmake.log" 2>&1 ||

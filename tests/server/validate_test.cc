@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <google/protobuf/unknown_field_set.h>
+
 #include <cmath>
 
 #include "server/auth.h"
@@ -95,6 +97,15 @@ TEST(ValidateTest, CasesNoWorkerWouldRunAreRefusedAtSubmission) {
     *s.mutable_base() = c;
     ExpectNamed(ValidateSweep(s, "spec"), "spec.base.overrides");
   }
+  // An override field this demd does not know is refused, not dropped.
+  c = Good();
+  c.mutable_overrides()->GetReflection()->MutableUnknownFields(c.mutable_overrides())
+      ->AddFixed64(999, 0x3FE0000000000000);  // 0.5 as a double
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.overrides holds field number 999");
+  // Half a particle is none, also a hair above half (the worker's volumes differ by 1e-5).
+  c = Good();
+  c.mutable_overrides()->set_total_mass_kg(1e-6);
+  ExpectNamed(ValidateCase(c, "spec", true), "less than half of one particle");
   // The paper preset itself (3e12 sphere-steps at most) is a case a worker can run.
   c = Good();
   c.set_preset("paper");

@@ -10,6 +10,7 @@ usage: DEMSVC_BUILD=build python3 tests/service/soak.py [--seconds 60] [--max-ca
        [--workers 2] [--kill-worker-every 7] [--kill-demd-every 20]
 """
 import argparse
+import hashlib
 import os
 import random
 import signal
@@ -48,6 +49,7 @@ class Soak:
         self.submitted = {}        # idempotency key -> case id
         self.cancelled = set()
         self.downloads = 0
+        self.errors = []           # what a client thread found wrong (or died of)
         self.watch_events = 0
         self.stop = threading.Event()
         self.rng = random.Random(7)
@@ -80,8 +82,10 @@ class Soak:
                                          replicate=i % 3)
             for k, v in CHEAP_OVERRIDES.items():
                 setattr(spec.overrides, k, v)
-            # The same key until demd answers: a retry after a crash must not add a case.
-            while not self.stop.is_set():
+            # The same key until demd answers, even past the stop (an answer lost in a crash may
+            # have stored the case): a retry must not add a case, and every case has its key.
+            deadline = time.monotonic() + 120
+            while time.monotonic() < deadline:
                 r = self.call(jobs.SubmitCase,
                               self.pb.js.SubmitCaseRequest(spec=spec, idempotency_key=key))
                 if r is not None:
@@ -118,9 +122,10 @@ class Soak:
             ids = self.ids()
             if ids:
                 cid = self.rng.choice(ids)
-                if self.call(jobs.Cancel, self.pb.js.CancelRequest(id=cid)) is not None:
-                    with self.lock:
-                        self.cancelled.add(cid)
+                # Counted before the call: a reply lost in a crash may follow a cancel made.
+                with self.lock:
+                    self.cancelled.add(cid)
+                self.call(jobs.Cancel, self.pb.js.CancelRequest(id=cid))
 
     def reader(self):
         jobs = self.stub()
@@ -137,13 +142,15 @@ class Soak:
                     data = b"".join(c.data for c in jobs.DownloadArtifact(
                         self.pb.js.DownloadArtifactRequest(case_id=cid, name=art.name),
                         timeout=30))
-                    if len(data) != art.size_bytes:
-                        raise AssertionError("%s %s: %d bytes served, %d recorded" %
-                                             (cid, art.name, len(data), art.size_bytes))
-                    with self.lock:
-                        self.downloads += 1
                 except grpc.RpcError:
-                    pass
+                    continue
+                digest = hashlib.sha256(data).hexdigest()
+                with self.lock:
+                    if len(data) != art.size_bytes or digest != art.sha256:
+                        self.errors.append("%s %s: %d bytes (sha256 %s) served, %d (%s) recorded"
+                                           % (cid, art.name, len(data), digest, art.size_bytes,
+                                              art.sha256))
+                    self.downloads += 1
 
     def run(self):
         a = self.args
@@ -152,9 +159,16 @@ class Soak:
         first = proc_status(s.demd.pid)
         for w in range(a.workers):
             s.start_worker("w%d" % w)
-        threads = [threading.Thread(target=self.submitter, args=(n,)) for n in range(2)]
-        threads += [threading.Thread(target=f) for f in (self.watcher, self.canceller,
-                                                        self.reader)]
+        def guarded(f, *fa):
+            def run():
+                try:
+                    f(*fa)
+                except Exception as e:  # a client thread that dies fails the soak
+                    with self.lock:
+                        self.errors.append("%s died: %r" % (f.__name__, e))
+            return threading.Thread(target=run)
+        threads = [guarded(self.submitter, n) for n in range(2)]
+        threads += [guarded(f) for f in (self.watcher, self.canceller, self.reader)]
         for t in threads:
             t.start()
         t0 = time.monotonic()
@@ -231,10 +245,15 @@ class Soak:
               "threads %s, at the end RSS %s, threads %s" %
               (first.get("VmRSS"), first.get("Threads"), last_life.get("VmRSS"),
                last_life.get("Threads"), end_of_life.get("VmRSS"), end_of_life.get("Threads")))
-        ok = not lost and duplicated == 0 and not missing_results
+        # Every case ended cancelled was one a cancel was sent for.
+        stray = [c.id for c in cases if self.pb.job.JobState.Name(c.state) ==
+                 "JOB_STATE_CANCELLED" and c.id not in self.cancelled]
+        ok = not lost and duplicated == 0 and not missing_results and not stray and \
+            not self.errors
         if not ok:
-            print("soak: FAILED: lost %s, duplicated %d, results missing %s" %
-                  (lost, duplicated, missing_results))
+            print("soak: FAILED: lost %s, duplicated %d, results missing %s, cancelled unasked "
+                  "%s, client errors %s" % (lost, duplicated, missing_results, stray,
+                                            self.errors))
             s.dump_logs()
         return ok
 

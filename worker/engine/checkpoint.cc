@@ -91,10 +91,9 @@ void UnpackRawBodies(const std::vector<RawBodyRef>& in, std::vector<BodyRef>* v)
 // sphere's material, group and species, unchecked: a file that does not tie them together is
 // refused. Each body names its spheres (a free sphere, or a clump's run of them), each sphere
 // and clump belongs to exactly one body, and their back references agree.
-// Every double of every element finite and, for positions, within kMaxCoordinate of the
-// origin: a checkpoint of NaN or 1e300 positions loaded, and the next rebuild's cell indices
-// (a double's floor turned into an int) were undefined behaviour (found by tests/fuzz).
-constexpr double kMaxCoordinate = 1e9;  // m
+// Every double of every element finite: a checkpoint of NaN positions loaded and ran on
+// (tests/fuzz; its 6e23 m positions made the next rebuild's cell index overflow an int, now
+// clamped in the grids). No bound on the size: a state this build saved must load.
 template <class T>
 bool AllFinite(const std::vector<T>& v, double bound = std::numeric_limits<double>::max()) {
   static_assert(sizeof(T) % sizeof(double) == 0 && std::is_trivially_copyable_v<T>);
@@ -330,12 +329,12 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   bool ranges_ok = thread_begin.empty() || (thread_begin.front() == 0 && thread_begin.back() == n);
   for (size_t t = 1; t < thread_begin.size(); ++t) ranges_ok &= thread_begin[t] >= thread_begin[t - 1];
   const bool finite =
-      std::isfinite(time) && std::isfinite(saved_dt) && AllFinite(s.p, kMaxCoordinate) &&
+      std::isfinite(time) && std::isfinite(saved_dt) && AllFinite(s.p) &&
       KinematicsFinite(s.k) && AllFinite(s.load) && AllFinite(s.offset) && AllFinite(s.mass) &&
       AllFinite(s.inv_mass) && AllFinite(s.inv_inertia) && AllFinite(s.body_offset) &&
-      AllFinite(c.mass) && AllFinite(c.inertia) && AllFinite(c.x, kMaxCoordinate) &&
+      AllFinite(c.mass) && AllFinite(c.inertia) && AllFinite(c.x) &&
       AllFinite(c.v) && AllFinite(c.w) && AllFinite(c.ang_mom) && AllFinite(c.f) &&
-      AllFinite(c.t) && AllFinite(q) && AllFinite(wall_offset_at_build, kMaxCoordinate);
+      AllFinite(c.t) && AllFinite(q) && AllFinite(wall_offset_at_build);
   // (x_at_build may hold +inf, "rebuild at the next step"; never NaN, which no move exceeds.)
   bool build_ok = true;
   for (const Vec3& v : x_at_build)

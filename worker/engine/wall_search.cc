@@ -112,9 +112,9 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
       const Vec3 off = wall_offset[prims[p].wall];
       Vec3 lo, hi;
       Bounds(prims[p], off, &lo, &hi);
-      const int64_t x0 = std::floor((lo.x - pad) * inv_h), x1 = std::floor((hi.x + pad) * inv_h);
-      const int64_t y0 = std::floor((lo.y - pad) * inv_h), y1 = std::floor((hi.y + pad) * inv_h);
-      const int64_t z0 = std::floor((lo.z - pad) * inv_h), z1 = std::floor((hi.z + pad) * inv_h);
+      const int64_t x0 = GridIndex((lo.x - pad) * inv_h), x1 = GridIndex((hi.x + pad) * inv_h);
+      const int64_t y0 = GridIndex((lo.y - pad) * inv_h), y1 = GridIndex((hi.y + pad) * inv_h);
+      const int64_t z0 = GridIndex((lo.z - pad) * inv_h), z1 = GridIndex((hi.z + pad) * inv_h);
       for (int64_t cz = z0; cz <= z1; ++cz)
         for (int64_t cy = y0; cy <= y1; ++cy)
           for (int64_t cx = x0; cx <= x1; ++cx) {

@@ -214,7 +214,13 @@ Status CheckSize(double stone_pct, const FlumeParams& p) {
   if (!(s.fine_bodies + s.coarse_bodies <= kMaxFillBodies))
     return Status::InvalidArgument(what + " needs " + Num(s.fine_bodies + s.coarse_bodies) +
                                    " particles; at most " + Num(kMaxFillBodies));
-  if (s.fine_bodies + s.coarse_bodies == 0)
+  // (Unrounded below 0.5 (1 + 1e-4): the worker rounds counts from the clumps' integrated
+  // volumes, which differ from kFineClumpUnitVolume by about 1e-5, and must not find none.)
+  const double sigma = stone_pct / 100.0;
+  const double mf = kFineClumpUnitVolume * std::pow(0.5 * p.fine_diameter_m, 3) * p.density_kg_m3;
+  const double unrounded = (sigma > 0 ? sigma * p.total_mass_kg / (p.volume_ratio * mf) : 0) +
+                           (sigma < 1 ? (1 - sigma) * p.total_mass_kg / mf : 0);
+  if (s.fine_bodies + s.coarse_bodies == 0 || unrounded < 0.5 * (1 + 1e-4))
     return Status::InvalidArgument("total_mass_kg " + Num(p.total_mass_kg) +
                                    " is less than half of one particle");
   if (!(s.spheres <= kMaxSpheres))
