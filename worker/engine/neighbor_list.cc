@@ -7,19 +7,13 @@
 #include <cstdint>
 #include <memory>
 
+#include "worker/engine/clamped_floor.h"
+
 namespace dem {
 namespace {
 
-// floor(v) as a cell index, clamped to +-2^30 (NaN to the lower end): a double past an int's
-// range made the conversion undefined (a blown-up or corrupt state; found by tests/fuzz).
-// Clamped spheres share the outermost cells, which costs time, never a missed pair.
-inline int CellIndex(double v) {
-  constexpr double kLimit = 1073741824.0;  // 2^30
-  const double f = std::floor(v);
-  if (!(f > -kLimit)) return -static_cast<int>(kLimit);
-  if (!(f < kLimit)) return static_cast<int>(kLimit);
-  return static_cast<int>(f);
-}
+// Cell indices within +-2^30, so that the search's +-1 around a cell stays an int.
+inline int CellIndex(double v) { return ClampedFloor<int>(v, 1073741824.0); }
 
 struct Cell {
   int x, y, z;

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "worker/engine/clamped_floor.h"
+
 namespace dem {
 namespace {
 
@@ -18,15 +20,8 @@ inline uint64_t CellKey(int64_t x, int64_t y, int64_t z) {
          ((static_cast<uint64_t>(z) & m) << 42);
 }
 
-// floor(v) clamped to +-2^40 (NaN to the lower end): the conversion of a blown-up sphere's
-// coordinate was undefined. The grid's cells are within the walls' reach, far inside.
-inline int64_t GridIndex(double v) {
-  constexpr double kLimit = 1099511627776.0;  // 2^40
-  const double f = std::floor(v);
-  if (!(f > -kLimit)) return -static_cast<int64_t>(kLimit);
-  if (!(f < kLimit)) return static_cast<int64_t>(kLimit);
-  return static_cast<int64_t>(f);
-}
+// Wall-grid indices within +-2^40 (the grid's cells are within the walls' reach, far inside).
+inline int64_t GridIndex(double v) { return ClampedFloor<int64_t>(v, 1099511627776.0); }
 
 bool Near(const WallPrimitive& p, Vec3 off, Vec3 x, double reach) {
   if (p.kind == PrimitiveKind::kPlane) return Dot(x - (p.a + off), p.n) < reach;

@@ -179,8 +179,11 @@ CaseSize EstimateSize(double stone_pct, const FlumeParams& p) {
   const double mf = kFineClumpUnitVolume * rf * rf * rf * p.density_kg_m3;
   const double mc = p.volume_ratio * mf;
   // Doubles throughout: a density of 1e-300 asks for more bodies than a long holds.
-  s.coarse_bodies = sigma > 0 ? std::round(sigma * p.total_mass_kg / mc) : 0;
-  s.fine_bodies = sigma < 1 ? std::round((1 - sigma) * p.total_mass_kg / mf) : 0;
+  const double coarse_n = sigma > 0 ? sigma * p.total_mass_kg / mc : 0;
+  const double fine_n = sigma < 1 ? (1 - sigma) * p.total_mass_kg / mf : 0;
+  s.bodies_unrounded = coarse_n + fine_n;
+  s.coarse_bodies = std::round(coarse_n);
+  s.fine_bodies = std::round(fine_n);
   s.spheres = 4 * (s.fine_bodies + s.coarse_bodies);
   // The Rayleigh time of the fine sphere, pi r sqrt(rho / G) / (0.1631 nu + 0.8766).
   const double pi = 3.14159265358979323846;
@@ -216,11 +219,7 @@ Status CheckSize(double stone_pct, const FlumeParams& p) {
                                    " particles; at most " + Num(kMaxFillBodies));
   // (Unrounded below 0.5 (1 + 1e-4): the worker rounds counts from the clumps' integrated
   // volumes, which differ from kFineClumpUnitVolume by about 1e-5, and must not find none.)
-  const double sigma = stone_pct / 100.0;
-  const double mf = kFineClumpUnitVolume * std::pow(0.5 * p.fine_diameter_m, 3) * p.density_kg_m3;
-  const double unrounded = (sigma > 0 ? sigma * p.total_mass_kg / (p.volume_ratio * mf) : 0) +
-                           (sigma < 1 ? (1 - sigma) * p.total_mass_kg / mf : 0);
-  if (s.fine_bodies + s.coarse_bodies == 0 || unrounded < 0.5 * (1 + 1e-4))
+  if (s.fine_bodies + s.coarse_bodies == 0 || s.bodies_unrounded < 0.5 * (1 + 1e-4))
     return Status::InvalidArgument("total_mass_kg " + Num(p.total_mass_kg) +
                                    " is less than half of one particle");
   if (!(s.spheres <= kMaxSpheres))

@@ -72,6 +72,7 @@ inline constexpr long long kMaxSeed = 1LL << 53;
 // what the worker would refuse before allocating, with the same figures.
 struct CaseSize {
   double fine_bodies = 0, coarse_bodies = 0;  // the fill's clumps (rounded to whole bodies)
+  double bodies_unrounded = 0;                // their sum before rounding
   double spheres = 0;                         // 4 per clump
   double time_step_s = 0;                     // rayleigh_fraction x the fine sphere's Rayleigh time
   double steps = 0;                           // upper bound: settle cap + run cap
