@@ -362,6 +362,7 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   if (saved_skin != skin)
     std::fill(x_at_build.begin(), x_at_build.end(),
               Vec3{std::numeric_limits<double>::infinity(), 0, 0});
+  move_blocks.Invalidate();  // assigned again from the loaded x_at_build
   UpdateWalls(time);
   return Status::Ok();
 }

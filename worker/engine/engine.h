@@ -11,6 +11,7 @@
 #include "worker/engine/clump.h"
 #include "worker/engine/hertz_mindlin.h"
 #include "worker/engine/material.h"
+#include "worker/engine/move_bounds.h"
 #include "worker/engine/neighbor_list.h"
 #include "worker/engine/simulation.h"
 #include "worker/engine/snapshot.h"
@@ -123,7 +124,13 @@ class Engine {
   // Velocities are stored half a step behind (the closing half kick of the last step not yet
   // applied) once the first step has run; see Engine::Step.
   bool half_kick_pending = false;
-  double max_move2 = 0;  // largest squared sphere displacement since the last build, m^2
+  // The spheres' displacements since the last build, measured by KickDrift (see NeedsRebuild
+  // and move_bounds.h): globally, and by blocks of space.
+  Moves moves;
+  MoveBlocks move_blocks;
+  std::vector<Vec3> move_ref;  // AssignMoveBlocks' scratch: each unit's reference point
+  std::vector<int> free_unit;  // per free sphere, its unit in move_blocks
+  double near_bound = 0;  // MoveBlocks::NearBound of the last KickDrift, m
 
   // Walls' current state.
   std::vector<Vec3> wall_offset, wall_velocity;
@@ -202,12 +209,13 @@ class Engine {
   void PairForces();
   void WallForces();
   void KickDrift();
-  // Places clump members from their clumps; returns the largest squared displacement of a
-  // member since the last neighbour build.
-  double UpdateClumpMembers();
-  // Places clump k's members for its orientation matrix `rot`; returns their largest squared
-  // displacement since the last neighbour build.
-  double PlaceMembers(long k, const Eigen::Matrix3d& rot);
+  // Places clump members from their clumps.
+  void UpdateClumpMembers();
+  // Places clump k's members for its orientation matrix `rot`, adding their displacements
+  // since the last neighbour build to `m` (as one body's) and to `blocks` (if not null).
+  void PlaceMembers(long k, const Eigen::Matrix3d& rot, Moves* m, MoveBlocks::Adder* blocks);
+  // MoveBlocks::Assign from x_at_build.
+  void AssignMoveBlocks();
   void ZeroLoads();
   // Velocities as at the current time (adds the pending closing half kick).
   Vec3 SyncVelocity(int sphere) const;

@@ -86,6 +86,8 @@ inline Vec3 RotateT(const Eigen::Matrix3d& m, Vec3 v) {
 
 }  // namespace
 
+#pragma omp declare reduction(moves : Moves : omp_out.Merge(omp_in)) initializer(omp_priv = Moves{})
+
 void Engine::Step() {
   const double timed_before = times.total();
   const Clock::time_point t0 = Clock::now();
@@ -124,12 +126,16 @@ void Engine::UpdateWalls(double t) {
 }
 
 bool Engine::NeedsRebuild() const {
-  const double sphere_move = std::sqrt(max_move2);  // measured by KickDrift
-  if (sphere_move > 0.5 * skin) return true;
+  // Sphere pairs: their displacements relative to each other, bounded globally or by blocks
+  // (move_bounds.h; NaN bounds fail the comparisons). Walls: a sphere's own displacement and
+  // the wall's.
+  const bool blocks_hold = moves.Largest() <= move_blocks.far_limit() && near_bound <= skin;
+  if (!(moves.PairBound() <= skin) && !blocks_hold) return true;
+  if (prims.empty()) return false;
   double wall_move = 0.0;
   for (size_t w = 0; w < walls.size(); ++w)
     wall_move = std::max(wall_move, Norm(wall_offset[w] - wall_offset_at_build[w]));
-  return sphere_move + wall_move > skin;
+  return !(moves.Largest() + wall_move <= skin);
 }
 
 void Engine::Rebuild() {
@@ -143,6 +149,7 @@ void Engine::Rebuild() {
     x[i] = s.p[i].x;
     r[i] = s.p[i].r;
   }
+  AssignMoveBlocks();
   std::swap(spare_pairs, pairs);
   BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs,
                   &list_scratch);
@@ -155,6 +162,33 @@ void Engine::Rebuild() {
   IndexWallRows();
 
   BalanceThreads();
+}
+
+void Engine::AssignMoveBlocks() {
+  // Units: the clumps (by their first sphere), then the free spheres.
+  const size_t nc = c.size();
+  std::vector<Vec3>& ref = move_ref;
+  ref.resize(nc);
+  double reach = 0.0;
+  for (size_t k = 0; k < nc; ++k) {
+    const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
+    ref[k] = x_at_build[s0];
+    for (int i = s0; i < s1; ++i)
+      reach = std::max(reach, Norm(x_at_build[i] - ref[k]) + s.p[i].r);
+  }
+  free_unit.resize(s.size());
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (s.clump[i] >= 0) continue;
+    free_unit[i] = static_cast<int>(ref.size());
+    ref.push_back(x_at_build[i]);
+    reach = std::max(reach, s.p[i].r);
+  }
+  // (A reference at infinity, "rebuild now", makes the reach infinite and the blocks hold
+  // nothing: the global bound, then infinite too, rebuilds.)
+  if (!std::isfinite(reach)) reach = 0.0;
+  // Blocks of 2 reach + 8 skin: bodies of blocks that are not neighbours cannot touch before
+  // some sphere has moved 4 skins, eight times what the classic rule allows.
+  move_blocks.Assign(ref, 2.0 * reach + 8.0 * skin, reach, threads, s.size(), c.size());
 }
 
 void Engine::IndexWallRows() {
@@ -352,46 +386,60 @@ void Engine::KickDrift() {
   const double h = half_kick_pending ? dt : 0.5 * dt;
   const Vec3 grav{opt.gravity.x(), opt.gravity.y(), opt.gravity.z()};
   const long n = static_cast<long>(s.size());
-  double max2 = 0.0;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : max2)
-  for (long i = 0; i < n; ++i) {
-    if (s.clump[i] < 0) {
-      s.k[i].v += h * (s.inv_mass[i] * s.load[i].f + grav);
-      s.k[i].w += (h * s.inv_inertia[i]) * s.load[i].t;
-      s.p[i].x += dt * s.k[i].v;
-      max2 = std::max(max2, Norm2(s.p[i].x - x_at_build[i]));
-      s.load[i] = SphereLoad{};
-    }
-  }
+  if (!move_blocks.assigned(s.size(), c.size())) AssignMoveBlocks();
+  move_blocks.Begin(threads);
   const double hd = 0.5 * dt;
   const long nc = static_cast<long>(c.size());
-  // Clumps: kick, drift, rotate, then place their members (one pass).
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : max2)
-  for (long k = 0; k < nc; ++k) {
-    c.v[k] += h * ((1.0 / c.mass[k]) * c.f[k] + grav);
-    c.ang_mom[k] += h * c.t[k];
-    c.x[k] += dt * c.v[k];
-    // Free rotation over dt by the symmetric splitting x(h/2) y(h/2) z(h) y(h/2) x(h/2).
-    Eigen::Quaterniond q = c.q[k];
-    Vec3 lb = RotateT(q.toRotationMatrix(), c.ang_mom[k]);
-    const Vec3 in = c.inertia[k];
-    const Vec3 inv{1.0 / in.x, 1.0 / in.y, 1.0 / in.z};
-    RotateAboutBodyAxis(0, hd, inv, lb, q);
-    RotateAboutBodyAxis(1, hd, inv, lb, q);
-    RotateAboutBodyAxis(2, dt, inv, lb, q);
-    RotateAboutBodyAxis(1, hd, inv, lb, q);
-    RotateAboutBodyAxis(0, hd, inv, lb, q);
-    q.normalize();
-    c.q[k] = q;
-    const Eigen::Matrix3d rot = q.toRotationMatrix();
-    c.w[k] = Rotate(rot, {lb.x * inv.x, lb.y * inv.y, lb.z * inv.z});
-    max2 = std::max(max2, PlaceMembers(k, rot));
+  Moves mv;
+#pragma omp parallel num_threads(threads) reduction(moves : mv)
+  {
+    MoveBlocks::Adder blocks(&move_blocks, omp_get_thread_num());
+#pragma omp for schedule(static) nowait
+    for (long i = 0; i < n; ++i) {
+      if (s.clump[i] < 0) {
+        s.k[i].v += h * (s.inv_mass[i] * s.load[i].f + grav);
+        s.k[i].w += (h * s.inv_inertia[i]) * s.load[i].t;
+        s.p[i].x += dt * s.k[i].v;
+        const Vec3 d = s.p[i].x - x_at_build[i];
+        mv.AddDisplacement(d);
+        mv.AddBody(Norm2(d));
+        MoveBox b;
+        b.Add(d);
+        blocks.Add(free_unit[i], b);
+        s.load[i] = SphereLoad{};
+      }
+    }
+    // Clumps: kick, drift, rotate, then place their members (one pass).
+#pragma omp for schedule(static)
+    for (long k = 0; k < nc; ++k) {
+      c.v[k] += h * ((1.0 / c.mass[k]) * c.f[k] + grav);
+      c.ang_mom[k] += h * c.t[k];
+      c.x[k] += dt * c.v[k];
+      // Free rotation over dt by the symmetric splitting x(h/2) y(h/2) z(h) y(h/2) x(h/2).
+      Eigen::Quaterniond q = c.q[k];
+      Vec3 lb = RotateT(q.toRotationMatrix(), c.ang_mom[k]);
+      const Vec3 in = c.inertia[k];
+      const Vec3 inv{1.0 / in.x, 1.0 / in.y, 1.0 / in.z};
+      RotateAboutBodyAxis(0, hd, inv, lb, q);
+      RotateAboutBodyAxis(1, hd, inv, lb, q);
+      RotateAboutBodyAxis(2, dt, inv, lb, q);
+      RotateAboutBodyAxis(1, hd, inv, lb, q);
+      RotateAboutBodyAxis(0, hd, inv, lb, q);
+      q.normalize();
+      c.q[k] = q;
+      const Eigen::Matrix3d rot = q.toRotationMatrix();
+      c.w[k] = Rotate(rot, {lb.x * inv.x, lb.y * inv.y, lb.z * inv.z});
+      PlaceMembers(k, rot, &mv, &blocks);
+    }
   }
-  max_move2 = max2;
+  moves = mv;
+  near_bound = move_blocks.NearBound(threads);
 }
 
-double Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot) {
+void Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot, Moves* m,
+                          MoveBlocks::Adder* blocks) {
   double max2 = 0.0;
+  MoveBox box;
   const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
   for (int i = s0; i < s1; ++i) {
     const Vec3 off = Rotate(rot, s.body_offset[i]);
@@ -399,17 +447,20 @@ double Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot) {
     s.p[i].x = c.x[k] + off;
     s.k[i].v = c.v[k] + Cross(c.w[k], off);
     s.k[i].w = c.w[k];
-    max2 = std::max(max2, Norm2(s.p[i].x - x_at_build[i]));
+    const Vec3 d = s.p[i].x - x_at_build[i];
+    box.Add(d);
+    max2 = std::max(max2, Norm2(d));
   }
-  return max2;
+  m->box.Merge(box);
+  m->AddBody(max2);
+  if (blocks != nullptr) blocks->Add(static_cast<int>(k), box);
 }
 
-double Engine::UpdateClumpMembers() {
+void Engine::UpdateClumpMembers() {
   const long nc = static_cast<long>(c.size());
-  double max2 = 0.0;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(max : max2)
-  for (long k = 0; k < nc; ++k) max2 = std::max(max2, PlaceMembers(k, c.q[k].toRotationMatrix()));
-  return max2;
+  Moves mv;
+#pragma omp parallel for num_threads(threads) schedule(static) reduction(moves : mv)
+  for (long k = 0; k < nc; ++k) PlaceMembers(k, c.q[k].toRotationMatrix(), &mv, nullptr);
 }
 
 }  // namespace dem

@@ -238,6 +238,7 @@ void Engine::RemoveSunkBodies() {
 void Engine::Reorder(const std::vector<int>& old_of, const std::vector<int>& clump_old_of,
                      const std::vector<int>& body_old_of) {
   const int n = static_cast<int>(old_of.size());
+  move_blocks.Invalidate();  // its blocks are by sphere index
   std::vector<int> new_of(s.size(), -1);
   for (int i = 0; i < n; ++i) new_of[old_of[i]] = i;
   std::vector<int> clump_new_of(c.size(), -1);

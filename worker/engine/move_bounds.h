@@ -1,0 +1,161 @@
+// When the neighbour lists must be rebuilt: bounds on how far spheres have moved relative to
+// one another since the lists were built.
+//
+// The sphere-sphere list holds every pair closer than r_i + r_j + skin at the build. A pair
+// that was not listed can touch only once |d_i - d_j| > skin, for the displacements d_i, d_j
+// since the build of two spheres of different bodies (spheres of one clump are never listed).
+// The classic rule, 2 max |d| > skin, bounds |d_i - d_j| by |d_i| + |d_j|: in a flow that
+// moves at 3.5 m/s it rebuilds every 7 steps however little the grains move against their
+// neighbours. Three bounds here, each an upper bound on max |d_i - d_j| over the pairs it
+// covers, and each independent of the order the spheres are added in (min, max: the same
+// rebuild steps for any thread count):
+//   - the two largest |d| of different bodies, summed (Moves::PairBound): what one fast body
+//     thrown clear leaves;
+//   - the diagonal of the box around every d (Moves::PairBound): a layer sliding over one at
+//     rest gives about v t against the sum's 2 v t;
+//   - by blocks (MoveBlocks): space cut into cubes of side B at the build, each body (a clump
+//     or a free sphere) in the one that holds its reference point (a clump's first sphere);
+//     every sphere of a body was within delta of that point, so two spheres of bodies whose
+//     blocks are not neighbours (their indices differ by 2 or more on some axis) were more than
+//     B - 2 delta apart along it, and cannot touch while 2 max |d| <= B - 2 (delta + r_max);
+//     two spheres of neighbouring blocks (or of one) are covered by the diagonal of the box
+//     around the d of both blocks' spheres. Grains move with their neighbours: in the medium
+//     flume 0.2-1.2 s after the gate, the worst such diagonal of velocities over 20-40 mm
+//     blocks was 0.37-0.48 of the whole flow's box.
+#ifndef DEMSVC_WORKER_ENGINE_MOVE_BOUNDS_H_
+#define DEMSVC_WORKER_ENGINE_MOVE_BOUNDS_H_
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+#include <vector>
+
+#include "worker/engine/vec3.h"
+
+namespace dem {
+
+// The box around a set of displacements (empty: lo > hi).
+struct MoveBox {
+  static constexpr double kInf = __builtin_inf();
+  Vec3 lo{kInf, kInf, kInf}, hi{-kInf, -kInf, -kInf};
+  void Add(Vec3 d) {
+    lo = {std::min(lo.x, d.x), std::min(lo.y, d.y), std::min(lo.z, d.z)};
+    hi = {std::max(hi.x, d.x), std::max(hi.y, d.y), std::max(hi.z, d.z)};
+  }
+  void Merge(const MoveBox& o) {
+    lo = {std::min(lo.x, o.lo.x), std::min(lo.y, o.lo.y), std::min(lo.z, o.lo.z)};
+    hi = {std::max(hi.x, o.hi.x), std::max(hi.y, o.hi.y), std::max(hi.z, o.hi.z)};
+  }
+  bool empty() const { return !(hi.x >= lo.x); }
+  // The box's diagonal (0 when empty). NaN when a displacement is infinite (a sphere's
+  // reference at infinity means "rebuild now"): callers compare with `!(x <= limit)`.
+  double Diagonal() const { return empty() ? 0.0 : Norm(hi - lo); }
+};
+
+// Every sphere's displacement, globally.
+struct Moves {
+  double first2 = 0, second2 = 0;  // squared |d|: the largest, the largest of another body
+  MoveBox box;
+
+  // One sphere's displacement.
+  void AddDisplacement(Vec3 d) { box.Add(d); }
+  // One body's largest squared |d| over its spheres (once per body).
+  void AddBody(double max2) {
+    if (max2 > first2) {
+      second2 = first2;
+      first2 = max2;
+    } else if (max2 > second2) {
+      second2 = max2;
+    }
+  }
+  void Merge(const Moves& o) {
+    AddBody(o.first2);
+    AddBody(o.second2);
+    box.Merge(o.box);
+  }
+  // The largest |d|.
+  double Largest() const { return std::sqrt(first2); }
+  // An upper bound on |d_i - d_j| over spheres of different bodies: the smaller of the sum
+  // and the diagonal (a NaN diagonal gives way to the sum, then infinite).
+  double PairBound() const {
+    const double sum = std::sqrt(first2) + std::sqrt(second2);
+    const double diag = box.Diagonal();
+    return diag < sum ? diag : sum;
+  }
+};
+
+// The block bound, over "units" (the engine's bodies, numbered as it likes). Assign() at each
+// build, then per step Begin(), an Adder in each thread for its units, and NearBound().
+class MoveBlocks {
+ public:
+  // Cuts space into cubes of side `side` and puts unit u in the one that holds ref[u], where
+  // every sphere of a unit lies within `reach` (its distance to ref at the build plus its
+  // radius) of ref[u]. `spheres` and `clumps` are the engine's counts, for assigned().
+  void Assign(const std::vector<Vec3>& ref, double side, double reach, int threads,
+              size_t spheres, size_t clumps);
+  // Whether Assign has run for these counts since the last Invalidate (bodies re-ordered,
+  // added or removed).
+  bool assigned(size_t spheres, size_t clumps) const {
+    return valid_ && spheres == spheres_ && clumps == clumps_;
+  }
+  void Invalidate() { valid_ = false; }
+  // Empties every thread's boxes (before they add).
+  void Begin(int threads);
+  // One thread's adder: keeps the box of the block it is in until a unit of another block
+  // comes (consecutive units mostly share one: writing each through to memory made the loop
+  // wait on its own stores). The destructor writes out the last one.
+  class Adder {
+   public:
+    Adder(MoveBlocks* m, int thread) : of_(m->block_of_.data()), out_(m->box_[thread].data()) {}
+    ~Adder() {
+      if (cur_ >= 0) out_[cur_].Merge(box_);
+    }
+    // The box around the displacements of unit u's spheres.
+    void Add(int u, const MoveBox& b) {
+      const int id = of_[u];
+      if (id != cur_) {
+        if (cur_ >= 0) out_[cur_].Merge(box_);
+        cur_ = id;
+        box_ = b;
+      } else {
+        box_.Merge(b);
+      }
+    }
+
+   private:
+    const int* of_;
+    MoveBox* out_;
+    int cur_ = -1;
+    MoveBox box_;
+  };
+  // The largest diagonal of the box around the displacements of two neighbouring blocks (or
+  // of one), over all of them; NaN when some displacement is infinite.
+  double NearBound(int threads);
+  // Spheres of blocks that are not neighbours cannot touch while the largest |d| is at most
+  // this: side / 2 - reach, less a margin for the rounding of the block indices.
+  double far_limit() const { return far_limit_; }
+  size_t blocks() const { return cells_.size(); }
+
+ private:
+  struct Key {
+    int x, y, z;
+    bool operator==(const Key& o) const { return x == o.x && y == o.y && z == o.z; }
+  };
+  int Find(Key k) const;
+  int Insert(Key k);
+
+  bool valid_ = false;
+  size_t spheres_ = 0, clumps_ = 0;
+  double far_limit_ = 0;
+  std::vector<int> block_of_;  // per unit
+  std::vector<Key> cells_;     // per block
+  std::vector<int> forward_;   // per block, 13 ids of its forward neighbours (-1: none)
+  std::vector<int> table_;     // open-addressed hash of the blocks, -1 empty
+  uint32_t mask_ = 0;
+  int bits_ = 0;
+  std::vector<std::vector<MoveBox>> box_;  // [thread][block]
+};
+
+}  // namespace dem
+
+#endif  // DEMSVC_WORKER_ENGINE_MOVE_BOUNDS_H_
