@@ -1,5 +1,6 @@
 #include "server/job_service.h"
 
+#include <google/protobuf/util/message_differencer.h>
 #include <spdlog/spdlog.h>
 
 #include <cmath>
@@ -36,6 +37,21 @@ NewCase ToNewCase(const v1::CaseSpec& spec) {
   return {spec.SerializeAsString(), spec.slope_deg(), spec.stone_pct(), spec.replicate()};
 }
 
+// A key seen before must come with the request it came with then: a client that reuses one
+// for another case would otherwise be told that its case is queued while the earlier one
+// runs. The stored spec is compared as a message (a map's order on the wire is not fixed).
+template <class Message>
+Status SameAsBefore(const Message& now, const SubmitOutcome& out, const std::string& key,
+                    const std::string& what) {
+  if (!out.existed) return Status::Ok();
+  Message then;
+  if (then.ParseFromString(out.spec) &&
+      google::protobuf::util::MessageDifferencer::Equals(now, then))
+    return Status::Ok();
+  return Status::InvalidArgument("idempotency_key = " + Shown(key) + " was used for " + what +
+                                 " with another spec; a new request needs a new key");
+}
+
 }  // namespace
 
 grpc::Status JobServiceImpl::SubmitCase(grpc::ServerContext* ctx,
@@ -51,6 +67,8 @@ grpc::Status JobServiceImpl::SubmitCase(grpc::ServerContext* ctx,
   spec.DiscardUnknownFields();
   spec.set_preset(PresetOrDefault(spec));
   DEM_GRPC_ASSIGN(out, b_->store->AddCase(ToNewCase(spec), req->idempotency_key(), b_->now_ms()));
+  DEM_GRPC_RETURN_IF_ERROR(
+      ToGrpcStatus(SameAsBefore(spec, out, req->idempotency_key(), "case " + CaseId(out.id))));
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(out.id));
   if (!out.existed) {
     spdlog::info("case {} queued: slope {} deg, stone {} %, replicate {}, preset {}", CaseId(out.id),
@@ -88,6 +106,8 @@ grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
   }
   DEM_GRPC_ASSIGN(out, b_->store->AddSweep(sweep.SerializeAsString(), cases,
                                            req->idempotency_key(), b_->now_ms()));
+  DEM_GRPC_RETURN_IF_ERROR(
+      ToGrpcStatus(SameAsBefore(sweep, out, req->idempotency_key(), "sweep " + SweepId(out.id))));
   DEM_GRPC_ASSIGN(rec, b_->store->GetSweep(out.id));
   if (!out.existed) {
     spdlog::info("sweep {} \"{}\" queued: {} cases ({} to {})", SweepId(out.id), sweep.name(),

@@ -54,6 +54,7 @@ struct SubmitOutcome {
   int64_t id = 0;
   bool existed = false;  // the idempotency key was used before: nothing was added
   std::vector<int64_t> case_ids;
+  std::string spec;      // when existed: the spec submitted with the key then (serialized)
 };
 
 struct CaseFilter {
@@ -85,7 +86,8 @@ class JobStore {
   virtual ~JobStore() = default;
 
   // Adds a case (or a sweep with its cases) in one transaction. A non-empty idempotency key
-  // that was seen before returns the earlier submission with existed = true.
+  // that was seen before returns the earlier submission with existed = true and its spec (the
+  // caller refuses a key reused for another spec).
   virtual Result<SubmitOutcome> AddCase(const NewCase& c, const std::string& key, int64_t now) = 0;
   virtual Result<SubmitOutcome> AddSweep(const std::string& spec, const std::vector<NewCase>& cases,
                                          const std::string& key, int64_t now) = 0;

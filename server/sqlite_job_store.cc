@@ -286,9 +286,9 @@ Result<SubmitOutcome> SqliteJobStore::AddCase(const NewCase& c, const std::strin
   DEM_RETURN_IF_ERROR(txn.begin());
   Status st;
   if (!key.empty()) {
-    Stmt q(db_, "SELECT id FROM cases WHERE idem_key = ?");
+    Stmt q(db_, "SELECT id, spec FROM cases WHERE idem_key = ?");
     q.Text(1, key);
-    if (q.Next(&st)) return SubmitOutcome{q.ColInt(0), true, {q.ColInt(0)}};
+    if (q.Next(&st)) return SubmitOutcome{q.ColInt(0), true, {q.ColInt(0)}, q.ColText(1)};
     DEM_RETURN_IF_ERROR(st);
   }
   Stmt ins(db_,
@@ -311,11 +311,12 @@ Result<SubmitOutcome> SqliteJobStore::AddSweep(const std::string& spec,
   Status st;
   SubmitOutcome out;
   if (!key.empty()) {
-    Stmt q(db_, "SELECT id FROM sweeps WHERE idem_key = ?");
+    Stmt q(db_, "SELECT id, spec FROM sweeps WHERE idem_key = ?");
     q.Text(1, key);
     if (q.Next(&st)) {
       out.id = q.ColInt(0);
       out.existed = true;
+      out.spec = q.ColText(1);
       Stmt ids(db_, "SELECT id FROM cases WHERE sweep_id = ? ORDER BY id");
       ids.Int(1, out.id);
       while (ids.Next(&st)) out.case_ids.push_back(ids.ColInt(0));

@@ -53,6 +53,7 @@ TEST_F(StoreTest, SubmissionsSurviveReopeningAndKeysAreIdempotent) {
   ASSERT_TRUE(again.ok());
   EXPECT_TRUE(again->existed);
   EXPECT_EQ(again->id, a->id);
+  EXPECT_EQ(again->spec, "spec-45.000000");  // the first submission's, for the caller to compare
   auto sweep = store_->AddSweep("sweep-spec", {Case(30, 0), Case(30, 50), Case(65, 0)}, "", 3000);
   ASSERT_TRUE(sweep.ok());
   EXPECT_EQ(sweep->case_ids.size(), 3u);

@@ -62,10 +62,34 @@ class PythonClientTest(ServiceCase):
         # Watch streams until the end and says so.
         events = list(jobs.Watch(pb.js.WatchRequest(id=cid)))
         self.assertTrue(events[-1].done)
-        # The same idempotency key returns the same case.
-        again = jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=case_spec(pb), idempotency_key="py-1"))
+        # The same idempotency key with the same spec returns the same case; with another
+        # spec it is refused (the client would be told its case is queued while the earlier
+        # one runs).
+        again = jobs.SubmitCase(pb.js.SubmitCaseRequest(
+            spec=case_spec(pb, overrides=CHEAP_OVERRIDES), idempotency_key="py-1"))
         self.assertTrue(again.existed)
         self.assertEqual(again.case.id, cid)
+        with self.assertRaises(grpc.RpcError) as e:
+            jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=case_spec(pb), idempotency_key="py-1"))
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("idempotency_key", e.exception.details())
+        self.assertIn(cid, e.exception.details())
+        # A sweep's spec holds a map (labels), whose order on the wire is not fixed: the same
+        # sweep again is the same sweep, another one is refused.
+        labels = {"k%d" % i: "v%d" % i for i in range(8)}
+        sw = pb.js.SubmitSweepRequest(idempotency_key="py-s", spec=pb.case.SweepSpec(
+            name="again", labels=labels, slopes_deg=[45], stone_pcts=[30],
+            base=case_spec(pb, overrides=CHEAP_OVERRIDES)))
+        first = jobs.SubmitSweep(sw)
+        second = jobs.SubmitSweep(sw)
+        self.assertTrue(second.existed)
+        self.assertEqual(second.sweep.id, first.sweep.id)
+        sw.spec.stone_pcts[0] = 50
+        with self.assertRaises(grpc.RpcError) as e:
+            jobs.SubmitSweep(sw)
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("idempotency_key", e.exception.details())
+        jobs.Cancel(pb.js.CancelRequest(id=first.sweep.id))
         health = pb.health_grpc.HealthStub(s.channel()).Check(pb.health.HealthCheckRequest())
         self.assertEqual(health.status, pb.health.HealthCheckResponse.SERVING)
 
