@@ -1,5 +1,6 @@
 // demctl: the command-line client of the DEM service. It talks to demd only through the API
 // in proto/dem/v1. Commands live in one table (Commands()).
+#include <algorithm>
 #include <cstdio>
 #include <string>
 #include <vector>
@@ -68,8 +69,23 @@ int main(int argc, char** argv) {
     const bool with_value = a.rfind("--server=", 0) == 0 || a.rfind("--token=", 0) == 0 ||
                             a.rfind("--tls-ca=", 0) == 0;
     if (!takes_value && !with_value) break;
+    if (takes_value) {
+      // `demctl --server list` took "list" for the address and then said "missing COMMAND".
+      const bool is_command = first + 1 < argc && std::any_of(
+          dem::cli::Commands().begin(), dem::cli::Commands().end(),
+          [&](const dem::cli::Command& c) { return argv[first + 1] == std::string(c.name); });
+      if (first + 1 >= argc || is_command) {
+        const char* what = a == "--server" ? "HOST:PORT" : a == "--token" ? "a token" : "a file";
+        std::fprintf(stderr, "demctl: %s needs %s before the command%s%s%s\n", a.c_str(), what,
+                     is_command ? " ('" : "", is_command ? argv[first + 1] : "",
+                     is_command ? "' is a command)" : "");
+        if (a == "--server")
+          std::fprintf(stderr, "  e.g. demctl --server 127.0.0.1:50051 list\n");
+        return dem::cli::kUsage;
+      }
+    }
     leading.push_back(a);
-    if (takes_value && first + 1 < argc) leading.push_back(argv[++first]);
+    if (takes_value) leading.push_back(argv[++first]);
     ++first;
   }
   if (first >= argc) {

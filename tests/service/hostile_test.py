@@ -219,6 +219,15 @@ class HostileTest(ServiceCase):
                            env=env, timeout=60)
         self.assertEqual(r.returncode, 2)
         self.assertIn("missing COMMAND", r.stderr)
+        # A flag without its value names the flag, not "missing COMMAND" (`--server list`
+        # took "list" for the address).
+        for args, said in ((["--server"], "--server needs HOST:PORT"),
+                           (["--server", "list"], "('list' is a command)"),
+                           (["--token", "status", "c-1"], "--token needs a token")):
+            r = subprocess.run([DEMCTL] + args, capture_output=True, text=True, env=env,
+                               timeout=60)
+            self.assertEqual(r.returncode, 2, r.stderr)
+            self.assertIn(said, r.stderr)
 
     def test_a_tokens_file_naming_no_token_stops_demd(self):
         # 18.6: an empty or comments-only --tokens file started demd with every call allowed.
