@@ -138,8 +138,15 @@ int DownloadOne(const Connection& c, const std::string& case_id, const v1::Artif
   }
   const grpc::Status s = reader->Finish();
   out.close();
-  if (!s.ok()) return RpcError("fetch " + case_id + " " + art.name(), s, c);
+  // Nothing half-received is left behind (demd refuses to finish a download whose bytes do
+  // not match the recorded SHA-256, after sending all but the last chunk).
+  std::error_code ec;
+  if (!s.ok()) {
+    std::filesystem::remove(part, ec);
+    return RpcError("fetch " + case_id + " " + art.name(), s, c);
+  }
   if (got != art.size_bytes()) {
+    std::filesystem::remove(part, ec);
     std::fprintf(stderr, "demctl: %s: got %lld bytes of %lld\n", art.name().c_str(),
                  static_cast<long long>(got), static_cast<long long>(art.size_bytes()));
     return kError;

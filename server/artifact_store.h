@@ -13,12 +13,32 @@
 #include <memory>
 #include <string>
 
+#include "server/file_env.h"
 #include "server/job_store.h"
 #include "worker/engine/status.h"
+
+struct evp_md_ctx_st;  // OpenSSL's EVP_MD_CTX
 
 namespace dem::server {
 
 Status ValidateArtifactName(const std::string& name);
+
+// Lower-case hex of a digest.
+std::string HexDigest(const unsigned char* digest, unsigned int n);
+
+// SHA-256 of a stream of bytes (a download checks what it serves against the record).
+class Sha256 {
+ public:
+  Sha256();
+  ~Sha256();
+  Sha256(const Sha256&) = delete;
+  Sha256& operator=(const Sha256&) = delete;
+  void Update(const void* data, size_t n);
+  std::string Hex();  // once, at the end
+
+ private:
+  ::evp_md_ctx_st* ctx_;
+};
 
 class ArtifactWriter {
  public:
@@ -27,30 +47,59 @@ class ArtifactWriter {
   int64_t size() const { return size_; }
   // Flushes, fsyncs and closes the temporary file; returns the record (size, sha256).
   Result<ArtifactRecord> Seal();
-  // After Seal: renames the file into place and syncs its folder.
+  // After Seal: renames the file into place and syncs its folder (an error if the sync fails:
+  // the caller's transaction then records nothing, and downloads serve only what is recorded).
   Status Place();
 
  private:
   friend class ArtifactStore;
   ArtifactWriter() = default;
-  struct Sha;
+  Env* env_ = nullptr;
   std::string tmp_path_, final_path_, name_;
-  FILE* f_ = nullptr;
+  std::unique_ptr<WritableFile> f_;
   bool sealed_ = false;  // sealed and not yet placed: the destructor removes the file
   int64_t size_ = 0;
-  std::unique_ptr<Sha> sha_;
+  std::unique_ptr<Sha256> sha_;
+};
+
+// A recorded file, read in order. The read that reaches the end first checks the SHA-256 of
+// everything read against the record's and, on a mismatch, returns an error instead of the
+// last bytes: a file damaged on disk (a torn or lost write of the same size) is never served
+// whole.
+class ArtifactReader {
+ public:
+  ~ArtifactReader();
+  // Up to n bytes into buf; 0 once everything was read.
+  Result<size_t> Read(char* buf, size_t n);
+  int64_t offset() const { return offset_; }
+  int64_t size() const { return record_.size_bytes; }
+
+ private:
+  friend class ArtifactStore;
+  ArtifactReader() = default;
+  FILE* f_ = nullptr;
+  int64_t case_id_ = 0;
+  ArtifactRecord record_;
+  int64_t offset_ = 0;
+  Sha256 sha_;
 };
 
 class ArtifactStore {
  public:
-  explicit ArtifactStore(std::string root) : root_(std::move(root)) {}
+  // Files under `root`, written through `env` (tests inject faults through theirs).
+  explicit ArtifactStore(std::string root, Env* env = Env::Default())
+      : root_(std::move(root)), env_(env) {}
   Result<std::unique_ptr<ArtifactWriter>> Create(int64_t case_id, const std::string& name);
   // Opens the recorded file for reading: NotFound unless it is a regular file reached through
   // no symlink, DataLoss-like IoError unless its size is the recorded one. The caller closes.
   Result<FILE*> Open(int64_t case_id, const ArtifactRecord& record) const;
+  // Open, in a reader that checks the recorded SHA-256.
+  Result<std::unique_ptr<ArtifactReader>> OpenReader(int64_t case_id,
+                                                     const ArtifactRecord& record) const;
 
  private:
   std::string root_;
+  Env* env_;
 };
 
 }  // namespace dem::server

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <memory>
 
+#include "server/artifact_store.h"
 #include "server/convert.h"
 #include "server/validate.h"
 #include "worker/analysis/sweep_stats.h"
@@ -338,24 +339,20 @@ grpc::Status JobServiceImpl::DownloadArtifact(grpc::ServerContext* ctx,
   // Only what a worker's upload recorded, never a leftover or planted file of the folder.
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateArtifactName(req->name())));
   DEM_GRPC_ASSIGN(record, b_->store->GetArtifact(id, req->name()));
-  DEM_GRPC_ASSIGN(file, b_->artifacts->Open(id, record));
-  std::unique_ptr<FILE, int (*)(FILE*)> in(file, &std::fclose);
-  const int64_t total = record.size_bytes;
+  DEM_GRPC_ASSIGN(reader, b_->artifacts->OpenReader(id, record));
+  // The reader checks the recorded SHA-256 before it hands out the last bytes: a client never
+  // gets a damaged file whole and with OK.
   std::string buf(1 << 20, '\0');
-  int64_t offset = 0;
   do {
-    const size_t n = std::fread(buf.data(), 1, buf.size(), in.get());
-    if (n == 0 && offset < total)
-      return {grpc::StatusCode::DATA_LOSS, "artifact \"" + record.name + "\" could be read to " +
-                                               std::to_string(offset) + " of " +
-                                               std::to_string(total) + " bytes only"};
+    const int64_t offset = reader->offset();
+    Result<size_t> n = reader->Read(buf.data(), buf.size());
+    if (!n.ok()) return {grpc::StatusCode::DATA_LOSS, n.status().message()};
     v1::ArtifactChunk chunk;
-    chunk.set_data(buf.data(), n);
+    chunk.set_data(buf.data(), *n);
     chunk.set_offset(offset);
-    chunk.set_total_bytes(total);
-    offset += static_cast<int64_t>(n);
+    chunk.set_total_bytes(reader->size());
     if (!writer->Write(chunk)) return {grpc::StatusCode::CANCELLED, "client went away"};
-  } while (offset < total);
+  } while (reader->offset() < reader->size());
   return grpc::Status::OK;
 }
 

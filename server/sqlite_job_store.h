@@ -12,6 +12,7 @@
 #include <mutex>
 #include <string>
 
+#include "server/file_env.h"
 #include "server/job_store.h"
 
 struct sqlite3;
@@ -20,7 +21,9 @@ namespace dem::server {
 
 class SqliteJobStore final : public JobStore {
  public:
-  static Result<std::unique_ptr<SqliteJobStore>> Open(const std::string& path);
+  // Opens (creating) the database at `path` through env's SQLite VFS.
+  static Result<std::unique_ptr<SqliteJobStore>> Open(const std::string& path,
+                                                      Env* env = Env::Default());
   ~SqliteJobStore() override;
 
   // The schema version this build writes (the number of migrations).

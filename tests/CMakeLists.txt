@@ -28,7 +28,7 @@ add_subdirectory(bench)
 
 # demd's store, validation and tokens (no engine).
 file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cc)
-add_executable(server_tests ${SERVER_TEST_SOURCES})
+add_executable(server_tests ${SERVER_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/server/fault_env.cc)
 target_link_libraries(server_tests PRIVATE dem_server GTest::gtest_main)
 # GCC 12 at -O3 warns falsely about std::string copies in gtest's message building.
 target_compile_options(server_tests PRIVATE -Wno-restrict)
