@@ -231,6 +231,40 @@ TEST(FlumeTest, SizesPastTheLimitsAreRefusedWithTheEstimate) {
   EXPECT_NE(CheckSize(30, p).message().find("at most 1e+07"), std::string::npos);
 }
 
+// A fill that cannot fit its region is refused before anything is built, by the worker and by
+// demd at submission (the same function): 1000 kg in the quick box (bounding spheres of 6.8x
+// its volume), a coarse grain wider than the box is tall, and a lattice with fewer sites than
+// clumps. Each bound is a lower bound on what the insertion needs, so nothing it refuses
+// could have been placed.
+TEST(FlumeTest, AFillThatCannotFitItsRegionIsRefusedBeforeItIsBuilt) {
+  struct Bad {
+    std::vector<std::pair<const char*, double>> set;
+    double stone;
+    const char* says;
+  };
+  const Bad bad[] = {
+      {{{"total_mass_kg", 1000}}, 30, "exceed the fill region"},
+      {{{"coarse_diameter_m", 0.22}, {"volume_ratio", 2000}}, 50, "too small along box_height_m"},
+      {{{"total_mass_kg", 70}, {"fill_lattice", 1}}, 0, "fill_lattice 1: the fine clumps"},
+  };
+  for (const Bad& b : bad) {
+    FlumeParams p = FindPreset("quick")->params;
+    for (const auto& [field, value] : b.set) ASSERT_TRUE(ApplyOverride(&p, field, value).ok());
+    ASSERT_TRUE(p.Validate().ok()) << p.Validate().message();
+    const Status st = CheckSize(b.stone, p);
+    ASSERT_FALSE(st.ok()) << b.says;
+    EXPECT_NE(st.message().find(b.says), std::string::npos) << st.message();
+    CaseSpec c;
+    c.slope_deg = 45;
+    c.stone_pct = b.stone;
+    EXPECT_EQ(BuildFlumeScene(c, p).status().message(), st.message());  // the worker's refusal
+  }
+  // Inside the bounds: 30 kg of fine quick grains on a lattice.
+  FlumeParams p = FindPreset("quick")->params;
+  ASSERT_TRUE(ApplyOverride(&p, "fill_lattice", 1).ok());
+  EXPECT_TRUE(CheckSize(0, p).ok()) << CheckSize(0, p).message();
+}
+
 TEST(FlumeTest, SceneHasTheGeometryOfTheDesign) {
   CaseSpec c;
   c.slope_deg = 30;

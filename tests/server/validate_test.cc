@@ -83,6 +83,13 @@ TEST(ValidateTest, CasesNoWorkerWouldRunAreRefusedAtSubmission) {
        },
        "GB of memory); at most 1e+07"},
       {[](v1::FlumeOverrides* o) { o->set_density_kg_m3(1e-300); }, "particles; at most 1e+08"},
+      // A fill that cannot fit its box (the worker's insertion fails on it).
+      {[](v1::FlumeOverrides* o) { o->set_total_mass_kg(1000); }, "exceed the fill region"},
+      {[](v1::FlumeOverrides* o) {
+         o->set_total_mass_kg(70);
+         o->set_fill_lattice(1);
+       },
+       "lattice in the fill region has at most"},
   };
   for (const auto& [set, says] : bad) {
     c = Good();

@@ -233,6 +233,56 @@ Status CheckSize(double stone_pct, const FlumeParams& p) {
         " s need up to " + Num(s.sphere_steps) + " sphere-steps (about " +
         Num(std::round(s.seconds_per_thread / 86400)) + " days on one thread); at most " +
         Num(kMaxSphereSteps));
+  return CheckFill(stone_pct, p, s);
+}
+
+Status CheckFill(double stone_pct, const FlumeParams& p, const CaseSize& s) {
+  // The fill region (flume.cc): chute_width across, box_length x fill_length_factor along the
+  // chute, box_height normal to it; bodies keep 5 % of a fine diameter from each other and the
+  // walls. Each clump's bounding radius is at least this (the fine one's exactly: a regular
+  // tetrahedron of edge r has circumradius r sqrt(6) / 4; the coarse one's is solved later,
+  // at least its sphere radius), so what fails here fails in the worker.
+  const double gap = 0.05 * p.fine_diameter_m;
+  const double dims[3] = {p.chute_width_m, p.box_length_m * p.fill_length_factor, p.box_height_m};
+  const char* names[3] = {"chute_width_m", "box_length_m x fill_length_factor", "box_height_m"};
+  struct Shape {
+    const char* name;
+    double count, r;
+  };
+  const double rf = 0.5 * p.fine_diameter_m;
+  const Shape shapes[2] = {{"coarse", s.coarse_bodies, 0.5 * p.coarse_diameter_m},
+                           {"fine", s.fine_bodies, rf * (1 + std::sqrt(6.0) / 4)}};
+  const double pi = 3.14159265358979323846;
+  double bounding_volume = 0;
+  for (const Shape& sh : shapes) {
+    if (sh.count == 0) continue;
+    for (int i = 0; i < 3; ++i)
+      if (dims[i] < 2 * (sh.r + gap))
+        return Status::InvalidArgument(
+            std::string("the fill region is too small along ") + names[i] + " (" +
+            Num(dims[i]) + " m) for a " + sh.name + " clump (bounding diameter at least " +
+            Num(2 * sh.r) + " m)");
+    bounding_volume += sh.count * 4.0 / 3.0 * pi * sh.r * sh.r * sh.r;
+    if (p.fill_lattice == 1) {
+      // The lattice the insertion lays for this shape (pitch 2 r + gap); bigger bodies take
+      // sites of it too, so this is an upper bound on what it can hold.
+      double sites = 1;
+      for (double d : dims) sites *= std::floor((d - 2 * (sh.r + gap)) / (2 * sh.r + gap)) + 1;
+      if (sites < sh.count)
+        return Status::InvalidArgument(
+            "fill_lattice 1: the " + std::string(sh.name) + " clumps' lattice in the fill region has at most " +
+            Num(sites) + " sites for " + Num(sh.count) + " clumps (total_mass_kg " +
+            Num(p.total_mass_kg) + ", stone_pct " + Num(stone_pct) +
+            "); enlarge the box or fill_length_factor, or fill at random (fill_lattice 0)");
+    }
+  }
+  const double region = dims[0] * dims[1] * dims[2];
+  if (bounding_volume > region)
+    return Status::InvalidArgument(
+        "total_mass_kg " + Num(p.total_mass_kg) + " is " + Num(s.fine_bodies + s.coarse_bodies) +
+        " clumps whose bounding spheres alone (" + Num(bounding_volume) +
+        " m^3) exceed the fill region (" + Num(region) + " m^3: chute_width_m x box_length_m x "
+        "fill_length_factor x box_height_m)");
   return Status::Ok();
 }
 

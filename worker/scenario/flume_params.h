@@ -94,6 +94,11 @@ CaseSize EstimateSize(double stone_pct, const FlumeParams& p);
 // InvalidArgument when the size passes a limit (or holds no particle), naming the fields that
 // set it, the estimate and the limit. `p` must be valid (FlumeParams::Validate).
 Status CheckSize(double stone_pct, const FlumeParams& p);
+// Part of CheckSize: whether the fill can fit its region at all (each clump within it along
+// every axis, their bounding spheres within its volume, and with fill_lattice 1 as many
+// lattice sites as clumps), from lower bounds on the clumps' bounding radii: what it refuses,
+// the worker's insertion would fail on.
+Status CheckFill(double stone_pct, const FlumeParams& p, const CaseSize& s);
 
 // A named set of changes to Table 1.
 struct Preset {
