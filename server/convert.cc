@@ -94,7 +94,7 @@ v1::Case ToProto(const CaseRecord& c) {
   v1::Case p;
   p.set_id(CaseId(c.id));
   if (c.sweep_id != 0) p.set_sweep_id(SweepId(c.sweep_id));
-  p.mutable_spec()->ParseFromString(c.spec);
+  ParseStored(c.spec, p.mutable_spec());
   p.mutable_spec()->DiscardUnknownFields();  // rows stored by an older demd may hold them
   p.set_state(static_cast<v1::JobState>(c.state));
   p.set_attempts(c.attempts);
@@ -105,7 +105,7 @@ v1::Case ToProto(const CaseRecord& c) {
   p.set_started_unix_ms(c.started_ms);
   p.set_finished_unix_ms(c.finished_ms);
   if (!c.progress.empty()) {
-    p.mutable_progress()->ParseFromString(c.progress);
+    ParseStored(c.progress, p.mutable_progress());
     p.mutable_progress()->DiscardUnknownFields();
   }
   return p;
@@ -114,7 +114,7 @@ v1::Case ToProto(const CaseRecord& c) {
 v1::Sweep ToProto(const SweepRecord& s) {
   v1::Sweep p;
   p.set_id(SweepId(s.id));
-  p.mutable_spec()->ParseFromString(s.spec);
+  ParseStored(s.spec, p.mutable_spec());
   p.mutable_spec()->DiscardUnknownFields();
   p.set_total(s.counts[0]);
   p.set_queued(s.counts[1]);

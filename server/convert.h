@@ -28,6 +28,15 @@ namespace dem::server {
 
 grpc::Status ToGrpcStatus(const Status& s);
 
+// A message stored in the database, parsed without the fields this demd does not know: rows
+// written before demd dropped them at submission (or by a newer demd) would otherwise carry
+// them into every reply, and a padded one broke listings for everyone ("larger than max").
+template <class Message>
+void ParseStored(const std::string& bytes, Message* m) {
+  m->ParseFromString(bytes);
+  m->DiscardUnknownFields();
+}
+
 // "c-17" -> 17 (prefix 'c'), "s-3" -> 3 (prefix 's'); InvalidArgument naming `field`.
 Result<int64_t> ParseId(const std::string& text, char prefix, const std::string& field);
 std::string CaseId(int64_t id);   // "c-17"

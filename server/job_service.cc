@@ -237,7 +237,7 @@ grpc::Status JobServiceImpl::GetCaseResult(grpc::ServerContext* ctx,
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
   *resp->mutable_case_() = ToProto(rec);
   DEM_GRPC_ASSIGN(result, b_->store->GetResult(id));
-  resp->mutable_result()->ParseFromString(result);
+  ParseStored(result, resp->mutable_result());
   DEM_GRPC_ASSIGN(artifacts, b_->store->ListArtifacts(id));
   for (const ArtifactRecord& a : artifacts) {
     v1::Artifact* p = resp->add_artifacts();
@@ -260,7 +260,7 @@ grpc::Status JobServiceImpl::GetSweepStats(grpc::ServerContext* ctx,
   for (const CaseRecord& c : cases) {
     DEM_GRPC_ASSIGN(bytes, b_->store->GetResult(c.id));
     v1::DepositResult r;
-    r.ParseFromString(bytes);
+    ParseStored(bytes, &r);
     analysis::CaseScalars s{c.slope_deg, c.stone_pct, c.replicate, {}};
     for (const auto& [k, v] : r.scalars()) s.values[k] = v;
     scalars.push_back(std::move(s));
@@ -326,7 +326,7 @@ grpc::Status JobServiceImpl::GetProgressHistory(grpc::ServerContext* ctx,
   DEM_GRPC_ASSIGN(id, ParseId(req->id(), 'c', "id"));
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetCase(id).status()));
   DEM_GRPC_ASSIGN(points, b_->store->ProgressHistory(id));
-  for (const ProgressPoint& p : points) resp->add_points()->ParseFromString(p.progress);
+  for (const ProgressPoint& p : points) ParseStored(p.progress, resp->add_points());
   return grpc::Status::OK;
 }
 

@@ -51,7 +51,7 @@ grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseR
       const CaseRecord& c = *leased;
       resp->set_case_id(CaseId(c.id));
       resp->set_lease_id(c.lease_id);
-      resp->mutable_spec()->ParseFromString(c.spec);
+      ParseStored(c.spec, resp->mutable_spec());
       resp->set_deadline_unix_ms(c.deadline_ms);
       resp->set_attempt(c.attempts);
       spdlog::info("case {} running: leased to {} (attempt {})", CaseId(c.id), c.worker_id,
