@@ -76,7 +76,9 @@ grpc::Status WorkerServiceImpl::StreamProgress(
   v1::ProgressReport report;
   int64_t last_history_ms = 0;
   std::string last_lease;
+  bool closed = false;  // the worker's closing report came
   while (stream->Read(&report)) {
+    closed = report.last();
     DEM_GRPC_ASSIGN(id, ParseId(report.case_id(), 'c', "case_id"));
     const int64_t now = b_->now_ms();
     if (report.lease_id() != last_lease) {
@@ -97,6 +99,10 @@ grpc::Status WorkerServiceImpl::StreamProgress(
     if (!renewed.lost) b_->hub->Notify(id, renewed.sweep_id);
     if (!stream->Write(reply)) break;
   }
+  if (!closed && !ctx->IsCancelled())
+    return {grpc::StatusCode::DATA_LOSS,
+            "the progress stream ended without the worker's closing report (a message that did "
+            "not parse ends the reading like the end of the stream); reconnect and report again"};
   return grpc::Status::OK;
 }
 

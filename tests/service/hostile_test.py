@@ -117,6 +117,38 @@ class HostileTest(ServiceCase):
                 case_id=lease.case_id, name="series.csv.part99-0")))
         self.assertEqual(cm.exception.code(), grpc.StatusCode.NOT_FOUND)
 
+    def test_a_progress_stream_cut_by_a_corrupt_message_is_not_ok(self):
+        # 18.3, the progress half: a message that does not parse ended the stream with OK, like
+        # the worker's own end. The worker now closes with a report marked `last`.
+        pb = stubs()
+        s = self.make("progress")
+        s.start_demd()
+        ch = s.channel()
+        jobs = pb.js_grpc.JobServiceStub(ch)
+        work = pb.ws_grpc.WorkerServiceStub(ch)
+        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(
+            spec=pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")))
+        lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
+        self.assertEqual(lease.case_id, sub.case.id)
+
+        def report(**kw):
+            return pb.ws.ProgressReport(case_id=lease.case_id, lease_id=lease.lease_id,
+                                        progress=pb.job.Progress(phase="settling", step=10), **kw)
+
+        raw = ch.stream_stream("/dem.v1.WorkerService/StreamProgress", request_serializer=None,
+                               response_deserializer=pb.ws.ProgressReply.FromString)
+        corrupt = b"\x1a\x80\x80\x80\x80\x08" + b"x" * 10  # field 3 announcing 2^31 bytes
+        with self.assertRaises(grpc.RpcError) as cm:
+            list(raw(iter([report().SerializeToString(), corrupt,
+                           report(last=True).SerializeToString()])))
+        self.assertEqual(cm.exception.code(), grpc.StatusCode.DATA_LOSS, cm.exception.details())
+        self.assertIn("closing report", cm.exception.details())
+        # A whole stream, closed by the worker: OK, and its progress stored.
+        replies = list(work.StreamProgress(iter([report(), report(last=True)])))
+        self.assertEqual(len(replies), 2)
+        self.assertFalse(replies[-1].lease_lost)
+        self.assertEqual(jobs.GetCase(pb.js.GetCaseRequest(id=lease.case_id)).progress.step, 10)
+
     def test_a_long_reason_cut_inside_a_character_leaves_listings_working(self):
         # 18.4: the reason was cut at byte 2,000 inside a character; from then on GetCase of
         # that case, ListCases and demctl list failed for everyone.

@@ -218,7 +218,20 @@ void Agent::Heartbeat(const v1::LeaseResponse& lease) {
       lock.lock();
       if (!broken) cv_.wait_for(lock, std::chrono::seconds(1), [&] { return case_done_; });
     }
-    lock.unlock();
+    // The closing report (with the latest progress), so that demd can tell this end from a
+    // stream cut by a message that did not parse.
+    if (!broken) {
+      v1::ProgressReport report;
+      report.set_case_id(lease.case_id());
+      report.set_lease_id(lease.lease_id());
+      *report.mutable_progress() = progress_;
+      report.set_last(true);
+      lock.unlock();
+      v1::ProgressReply reply;
+      if (stream->Write(report)) stream->Read(&reply);
+    } else {
+      lock.unlock();
+    }
     stream->WritesDone();
     const grpc::Status s = stream->Finish();
     if (broken) {
