@@ -463,6 +463,11 @@ Result<std::optional<CaseRecord>> SqliteJobStore::LeaseNext(const std::string& w
          " started_ms = ?, deadline_ms = ?, progress = x'' WHERE id = ?");
   u.Text(1, worker_id).Text(2, NewLeaseId()).Int(3, now).Int(4, now + duration_ms).Int(5, id);
   DEM_RETURN_IF_ERROR(u.Run());
+  // An earlier attempt's files are not this one's: a run that writes fewer (fewer snapshots)
+  // would otherwise be served with the earlier attempt's extra files beside its own.
+  Stmt d(db_, "DELETE FROM artifacts WHERE case_id = ?");
+  d.Int(1, id);
+  DEM_RETURN_IF_ERROR(d.Run());
   Result<CaseRecord> c = GetCaseLocked(id);
   if (!c.ok()) return c.status();
   DEM_RETURN_IF_ERROR(txn.Commit());

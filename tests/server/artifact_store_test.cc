@@ -108,6 +108,30 @@ TEST_F(ArtifactTest, AStaleUploadNeverReplacesTheFileOfTheLeaseHolder) {
   EXPECT_EQ(files, 1);
 }
 
+// Worker A uploads two files and loses its lease; worker B's run writes one. Before the fix
+// the case was served with A's second file beside B's (records of an earlier lease were
+// never cleared).
+TEST_F(ArtifactTest, AnEarlierAttemptsFilesAreNotServedWithTheNextOnes) {
+  auto la = store_->LeaseNext("a", 0, 100);
+  ASSERT_TRUE(la.ok() && la->has_value());
+  ASSERT_TRUE(Upload((*la)->lease_id, "snap_000000.vtp", "A0").ok());
+  ASSERT_TRUE(Upload((*la)->lease_id, "snap_000001.vtp", "A1").ok());
+  ASSERT_EQ(store_->ListArtifacts(id_)->size(), 2u);
+  ASSERT_EQ(store_->ExpireLeases(200, 3)->size(), 1u);
+  auto lb = store_->LeaseNext("b", 200, 1000);
+  ASSERT_TRUE(lb.ok() && lb->has_value());
+  EXPECT_TRUE(store_->ListArtifacts(id_)->empty());
+  ASSERT_TRUE(Upload((*lb)->lease_id, "snap_000000.vtp", "B0").ok());
+  ASSERT_TRUE(store_->Complete(id_, (*lb)->lease_id, "result", 300).ok());
+  auto listed = store_->ListArtifacts(id_);
+  ASSERT_EQ(listed->size(), 1u);
+  EXPECT_EQ((*listed)[0].name, "snap_000000.vtp");
+  Status dl;
+  EXPECT_EQ(Download("snap_000000.vtp", &dl), "B0");
+  EXPECT_EQ(Download("snap_000001.vtp", &dl), "");
+  EXPECT_EQ(dl.code(), Status::Code::kNotFound);
+}
+
 TEST_F(ArtifactTest, AFailingPlaceRecordsNothing) {
   auto l = store_->LeaseNext("a", 0, 1000);
   ASSERT_TRUE(l.ok() && l->has_value());
