@@ -87,6 +87,9 @@ grpc::Status WorkerServiceImpl::StreamProgress(
     }
     v1::Progress p = report.progress();
     p.DiscardUnknownFields();  // stored with the case and served in every listing
+    // (so bounded too: one worker's megabyte phase name broke every ListCases, as a long
+    // failure reason did)
+    if (p.phase().size() > 64) p.set_phase(Utf8Clean(p.phase(), 64));
     p.set_reported_unix_ms(now);
     const bool keep = now - last_history_ms >= b_->options.history_interval_ms;
     DEM_GRPC_ASSIGN(renewed, b_->store->Renew(id, report.lease_id(), p.SerializeAsString(), keep,

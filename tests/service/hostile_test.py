@@ -148,6 +148,56 @@ class HostileTest(ServiceCase):
         self.assertEqual(len(replies), 2)
         self.assertFalse(replies[-1].lease_lost)
         self.assertEqual(jobs.GetCase(pb.js.GetCaseRequest(id=lease.case_id)).progress.step, 10)
+        # A phase of a megabyte (found by review: stored and served in every listing) is cut.
+        big = pb.ws.ProgressReport(case_id=lease.case_id, lease_id=lease.lease_id, last=True,
+                                   progress=pb.job.Progress(phase="\u00e9" * 500000, step=11))
+        list(work.StreamProgress(iter([big])))
+        got = jobs.GetCase(pb.js.GetCaseRequest(id=lease.case_id)).progress
+        self.assertEqual(got.step, 11)
+        self.assertLessEqual(len(got.phase.encode()), 64)
+        self.assertGreater(len(jobs.ListCases(pb.js.ListCasesRequest()).cases), 0)
+
+    def test_a_worker_does_not_touch_paths_a_forged_case_id_names(self):
+        # Found by review: the worker named its case folder after the lease's case id and
+        # emptied it, so a forged or broken demd answering "../victim" had it delete a folder
+        # beside its work folder. A fake demd here leases exactly that.
+        pb = stubs()
+        from concurrent import futures
+        d = self.make("forged")
+        victim = os.path.join(d.dir, "victim")
+        os.makedirs(victim)
+        with open(os.path.join(victim, "keep.txt"), "w") as f:
+            f.write("mine")
+        leased = []
+
+        class FakeDemd(pb.ws_grpc.WorkerServiceServicer):
+            def Lease(self, request, context):
+                if leased:
+                    context.abort(grpc.StatusCode.NOT_FOUND, "no queued case")
+                leased.append(request.worker_id)
+                return pb.ws.LeaseResponse(case_id="../victim", lease_id="l",
+                                           spec=pb.case.CaseSpec(slope_deg=45, stone_pct=30,
+                                                                 preset="tiny"))
+
+        server = grpc.server(futures.ThreadPoolExecutor(max_workers=4))
+        pb.ws_grpc.add_WorkerServiceServicer_to_server(FakeDemd(), server)
+        port = server.add_insecure_port("127.0.0.1:0")
+        server.start()
+        work = os.path.join(d.dir, "work")
+        os.makedirs(work)
+        worker = subprocess.Popen([WORKER, "serve", "--server", "127.0.0.1:%d" % port, "--work",
+                                   work], stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                                  text=True)
+        try:
+            wait_for(lambda: leased, 30, "the worker to lease")
+            time.sleep(2)
+            self.assertIsNone(worker.poll(), "the worker died")
+        finally:
+            worker.terminate()
+            out = worker.communicate(timeout=30)[0]
+            server.stop(0)
+        self.assertTrue(os.path.exists(os.path.join(victim, "keep.txt")), out)
+        self.assertIn("not of the form c-N", out)
 
     def test_a_long_reason_cut_inside_a_character_leaves_listings_working(self):
         # 18.4: the reason was cut at byte 2,000 inside a character; from then on GetCase of

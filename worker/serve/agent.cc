@@ -245,9 +245,12 @@ void Agent::Heartbeat(const v1::LeaseResponse& lease) {
 
 grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) {
   std::vector<fs::path> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) files.push_back(e.path());
-  }
+  std::error_code ec;  // (the throwing iterator would end the worker: this runs outside
+                       // RunCaseCatching)
+  for (fs::recursive_directory_iterator it(dir, ec), end; !ec && it != end; it.increment(ec))
+    if (it->is_regular_file(ec)) files.push_back(it->path());
+  if (ec) return {grpc::StatusCode::ABORTED, "upload: cannot list " + dir.string() + ": " +
+                                                 ec.message()};
   std::sort(files.begin(), files.end());
   for (const fs::path& f : files) {
     const std::string name = fs::relative(f, dir).string();
@@ -522,7 +525,13 @@ int Agent::Run() {
       req.add_resumable_case_ids(c);
     v1::LeaseResponse lease;
     const grpc::Status s = stub_->Lease(&ctx, req, &lease);
-    if (s.ok()) {
+    if (s.ok() && !CanonicalCaseId(lease.case_id())) {
+      // The id names this worker's folder for the case, which it empties: "/" or "../.."
+      // from a forged or broken demd must not reach the file system.
+      spdlog::error("demd at {} leased a case with the id \"{}\", not of the form c-N; not "
+                    "running it", o_.server, lease.case_id().substr(0, 64));
+      Backoff(&backoff);
+    } else if (s.ok()) {
       backoff = 0.5;
       warned = false;
       RunLeased(lease);
