@@ -1,8 +1,9 @@
 // ArtifactStore: the files workers upload, under <data>/artifacts/c-<id>/<name>. A file is
 // written to a temporary name and fsynced (Seal), and renamed into place (Place) only while
-// the store records it under the uploader's lease (JobStore::PutArtifact runs Place inside
-// its transaction), so a crash never leaves half a file under its real name and a worker
-// whose lease ended meanwhile never replaces the file of the worker that holds the case.
+// the store records it under the uploader's lease (JobStore::PutArtifact runs Place under its
+// lock right after committing the record, and puts the old record back if Place fails), so a
+// crash never leaves half a file under its real name and a worker whose lease ended
+// meanwhile never replaces the file of the worker that holds the case.
 // Names are relative paths without "..", at most 200 characters. Downloads (Open) serve only
 // recorded files, opened without following symlinks and of the recorded size.
 #ifndef DEMSVC_SERVER_ARTIFACT_STORE_H_

@@ -206,6 +206,9 @@ TEST(FlumeTest, SizesPastTheLimitsAreRefusedWithTheEstimate) {
       {"volume_ratio", 1e6, 0, "cannot be reached"},
       {"volume_ratio", 1.0, 0, "cannot be reached"},
       {"max_run_time_s", 1e5, 0, "sphere-steps (about"},
+      // Found by review: a snapshot every step (standard: 500k snapshots of 180 MB).
+      {"snapshot_interval_s", 1e-9, 0, "particle snapshots; at most 10000"},
+      {"snapshot_interval_s", 0.002, 0, "GB of files; at most 200 GB"},
   };
   for (const Bad& b : bad) {
     FlumeParams p = FindPreset("standard")->params;

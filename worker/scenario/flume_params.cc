@@ -194,6 +194,14 @@ CaseSize EstimateSize(double stone_pct, const FlumeParams& p) {
   s.sphere_steps = s.spheres * s.steps;
   s.memory_bytes = kBytesPerSphere * s.spheres;
   s.seconds_per_thread = s.sphere_steps / kSphereStepsPerThread;
+  // Snapshots and rows are taken in the run, at most once a step: the first and last
+  // snapshots, one per snapshot_interval_s (0: none between), one row per sample_interval_s.
+  const double run_steps = std::ceil(p.max_run_time_s / s.time_step_s);
+  const double between =
+      p.snapshot_interval_s > 0 ? std::min(run_steps, std::floor(p.max_run_time_s / p.snapshot_interval_s)) : 0;
+  s.snapshots = between + 2;
+  const double rows = std::min(run_steps, std::ceil(p.max_run_time_s / p.sample_interval_s)) + 1;
+  s.output_bytes = s.snapshots * s.spheres * kSnapshotBytesPerSphere + rows * kRowBytes;
   return s;
 }
 
@@ -233,6 +241,17 @@ Status CheckSize(double stone_pct, const FlumeParams& p) {
         " s need up to " + Num(s.sphere_steps) + " sphere-steps (about " +
         Num(std::round(s.seconds_per_thread / 86400)) + " days on one thread); at most " +
         Num(kMaxSphereSteps));
+  if (!(s.snapshots <= kMaxSnapshots))
+    return Status::InvalidArgument(
+        "snapshot_interval_s " + Num(p.snapshot_interval_s) + " over max_run_time_s " +
+        Num(p.max_run_time_s) + " s is up to " + Num(s.snapshots) + " particle snapshots; at most " +
+        Num(kMaxSnapshots) + " (0 keeps the first and last only)");
+  if (!(s.output_bytes <= kMaxOutputBytes))
+    return Status::InvalidArgument(
+        "snapshot_interval_s " + Num(p.snapshot_interval_s) + " and sample_interval_s " +
+        Num(p.sample_interval_s) + " with " + Num(s.spheres) + " spheres are up to " +
+        Num(std::round(s.output_bytes / 1e9)) + " GB of files; at most " +
+        Num(kMaxOutputBytes / 1e9) + " GB");
   return CheckFill(stone_pct, p, s);
 }
 

@@ -79,7 +79,16 @@ struct CaseSize {
   double sphere_steps = 0;
   double memory_bytes = 0;                    // kBytesPerSphere per sphere
   double seconds_per_thread = 0;              // at kSphereStepsPerThread (an upper bound)
+  double snapshots = 0;                       // particle snapshots (VTP), at most one a step
+  double output_bytes = 0;                    // the case's files, at most
 };
+// What a particle snapshot costs on disk per sphere (ASCII VTP: the medium preset's are 385
+// bytes a sphere), and a time-series row (timeseries.csv and case_series.csv together).
+inline constexpr double kSnapshotBytesPerSphere = 400;
+inline constexpr double kRowBytes = 600;
+// At most this many snapshots and this many bytes of files a case.
+inline constexpr double kMaxSnapshots = 10000;
+inline constexpr double kMaxOutputBytes = 2e11;
 // A fine clump (four spheres of radius r, a regular tetrahedron of edge r) has the union volume
 // kFineClumpUnitVolume r^3 (the engine's clump integration; FlumeTest checks the value), and a
 // coarse one volume_ratio times a fine one's.
