@@ -2,15 +2,59 @@
 
 #include <sqlite3.h>
 
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
+#include <map>
 #include <mutex>
 #include <string_view>
+#include <vector>
 
 namespace dem::server {
 namespace {
 
 FaultEnv* g_active = nullptr;  // the FaultEnv the VFS consults
+
+// What the writes since a file's last sync overwrote, by path: its size at that sync and,
+// in order, each write's offset and the bytes it replaced (those that existed).
+struct Undo {
+  int64_t synced_size = -1;  // -1: the file did not exist at the first write we saw
+  std::vector<std::pair<int64_t, std::string>> writes;
+};
+std::mutex g_undo_mu;
+std::map<std::string, Undo> g_undo;
+
+int64_t FileSize(const std::string& path) {
+  struct stat st;
+  return stat(path.c_str(), &st) == 0 ? static_cast<int64_t>(st.st_size) : -1;
+}
+
+// Before a write of n bytes at `offset` into `path`: remember what it overwrites.
+void RememberBeforeWrite(const std::string& path, int64_t offset, int64_t n) {
+  std::lock_guard<std::mutex> lock(g_undo_mu);
+  auto [it, fresh] = g_undo.try_emplace(path);
+  if (fresh) it->second.synced_size = FileSize(path);
+  std::string old;
+  const int fd = open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd >= 0) {
+    old.resize(static_cast<size_t>(n));
+    const ssize_t got = pread(fd, old.data(), old.size(), offset);
+    old.resize(got > 0 ? static_cast<size_t>(got) : 0);
+    close(fd);
+  }
+  it->second.writes.emplace_back(offset, std::move(old));
+}
+
+void RememberSync(const std::string& path) {
+  std::lock_guard<std::mutex> lock(g_undo_mu);
+  Undo& u = g_undo[path];
+  u.synced_size = FileSize(path);
+  u.writes.clear();
+}
 sqlite3_vfs* g_real = nullptr;  // SQLite's default VFS
 sqlite3_vfs g_vfs;
 sqlite3_io_methods g_methods;
@@ -19,10 +63,16 @@ sqlite3_io_methods g_methods;
 struct FaultFile {
   sqlite3_file base;
   sqlite3_file* real;
+  std::string* path;  // the file's full path, for the undo log
 };
 sqlite3_file* Real(sqlite3_file* f) { return reinterpret_cast<FaultFile*>(f)->real; }
 
-int FClose(sqlite3_file* f) { return Real(f)->pMethods->xClose(Real(f)); }
+int FClose(sqlite3_file* f) {
+  FaultFile* ff = reinterpret_cast<FaultFile*>(f);
+  delete ff->path;
+  ff->path = nullptr;
+  return Real(f)->pMethods->xClose(Real(f));
+}
 int FRead(sqlite3_file* f, void* p, int n, sqlite3_int64 off) {
   return Real(f)->pMethods->xRead(Real(f), p, n, off);
 }
@@ -38,6 +88,8 @@ int FWrite(sqlite3_file* f, const void* p, int n, sqlite3_int64 off) {
       break;
   }
   if (store == 0) return SQLITE_OK;  // torn: nothing of it reached the disk
+  const std::string* path = reinterpret_cast<FaultFile*>(f)->path;
+  if (path != nullptr) RememberBeforeWrite(*path, off, store);
   return Real(f)->pMethods->xWrite(Real(f), p, static_cast<int>(store), off);
 }
 int FTruncate(sqlite3_file* f, sqlite3_int64 size) {
@@ -46,7 +98,10 @@ int FTruncate(sqlite3_file* f, sqlite3_int64 size) {
 }
 int FSync(sqlite3_file* f, int flags) {
   if (g_active != nullptr && !g_active->OnSync()) return SQLITE_IOERR_FSYNC;
-  return Real(f)->pMethods->xSync(Real(f), flags);
+  const int rc = Real(f)->pMethods->xSync(Real(f), flags);
+  const std::string* path = reinterpret_cast<FaultFile*>(f)->path;
+  if (rc == SQLITE_OK && path != nullptr) RememberSync(*path);
+  return rc;
 }
 int FFileSize(sqlite3_file* f, sqlite3_int64* size) {
   return Real(f)->pMethods->xFileSize(Real(f), size);
@@ -82,8 +137,12 @@ int VOpen(sqlite3_vfs*, sqlite3_filename name, sqlite3_file* file, int flags, in
   FaultFile* f = reinterpret_cast<FaultFile*>(file);
   f->real = reinterpret_cast<sqlite3_file*>(f + 1);
   f->base.pMethods = nullptr;
+  f->path = nullptr;
   const int rc = g_real->xOpen(g_real, name, f->real, flags, out);
-  if (f->real->pMethods != nullptr) f->base.pMethods = &g_methods;
+  if (f->real->pMethods != nullptr) {
+    f->base.pMethods = &g_methods;
+    if (name != nullptr) f->path = new std::string(name);  // full path (xFullPathname's)
+  }
   return rc;
 }
 int VDelete(sqlite3_vfs*, const char* name, int sync) {
@@ -169,11 +228,18 @@ class FaultWritableFile final : public WritableFile {
       case FaultEnv::Write::kOk:
         break;
     }
+    // (Appended through a buffer: the size at the last sync is what a power loss leaves.)
+    {
+      std::lock_guard<std::mutex> lock(g_undo_mu);
+      g_undo.try_emplace(path_, Undo{0, {}});
+    }
     return real_->Append(data.substr(0, static_cast<size_t>(store)));
   }
   Status Sync() override {
     if (!env_->OnSync()) return Status::IoError(path_ + ": flush failed: " + std::strerror(EIO));
-    return real_->Sync();
+    DEM_RETURN_IF_ERROR(real_->Sync());
+    RememberSync(path_);
+    return Status::Ok();
   }
   Status Close() override { return real_->Close(); }
 
@@ -192,6 +258,21 @@ FaultEnv::FaultEnv() {
 
 FaultEnv::~FaultEnv() {
   if (g_active == this) g_active = nullptr;
+}
+
+void FaultEnv::DropUnsyncedData() {
+  std::lock_guard<std::mutex> lock(g_undo_mu);
+  for (auto& [path, u] : g_undo) {
+    const int fd = open(path.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd < 0) continue;  // removed or renamed since (a rename is the folder's, not modelled)
+    for (auto w = u.writes.rbegin(); w != u.writes.rend(); ++w)
+      if (!w->second.empty() && pwrite(fd, w->second.data(), w->second.size(), w->first) < 0)
+        std::perror("DropUnsyncedData: pwrite");
+    if (ftruncate(fd, std::max<int64_t>(u.synced_size, 0)) != 0)
+      std::perror("DropUnsyncedData: ftruncate");
+    close(fd);
+  }
+  g_undo.clear();
 }
 
 FaultEnv::Write FaultEnv::OnWrite(int64_t n, int64_t* store) {

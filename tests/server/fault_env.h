@@ -2,7 +2,9 @@
 // fills up, fsyncs that fail, and a torn write followed by a power loss. It covers both
 // stores: the artifact store's files directly, and the job store's SQLite database through a
 // VFS ("demsvc-fault") that forwards to SQLite's default one and asks the active FaultEnv
-// before each write and sync. One FaultEnv may be active at a time.
+// before each write and sync. It remembers what each write since its file's last sync
+// overwrote, so that a simulated power loss can take it back. One FaultEnv may be active at a
+// time.
 #ifndef DEMSVC_TESTS_SERVER_FAULT_ENV_H_
 #define DEMSVC_TESTS_SERVER_FAULT_ENV_H_
 
@@ -30,6 +32,11 @@ class FaultEnv final : public Env {
   // more reaches the disk.
   void TearAt(int64_t bytes) { tear_ = bytes; }
   bool crashed() const { return crashed_; }
+  // What a power loss does to the disk, applied after the stores are closed: every write since
+  // its file's last successful sync is undone (the bytes it overwrote put back, the file cut
+  // to its size at that sync), for the database's files and the artifact files alike. The
+  // page cache does not survive a power loss; only what was synced does.
+  void DropUnsyncedData();
 
   // What a write of n bytes does: how many to store (*store) and whether to report success.
   enum class Write { kOk, kFull, kDead };

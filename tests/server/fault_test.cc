@@ -47,8 +47,45 @@ class FaultTest : public ::testing::Test {
   // the real file system (Open runs SQLite's recovery and its quick_check).
   void RestartOnTheRealDisk() {
     store_.reset();
+    env_->DropUnsyncedData();
     env_.reset();
     Reopen(Env::Default());
+    artifacts_ = std::make_unique<ArtifactStore>((dir_ / "artifacts").string(), Env::Default());
+  }
+  // An upload as demd's UploadArtifact makes it: write, seal, record and place under the lease.
+  Status Upload(int64_t id, const std::string& lease, const std::string& name,
+                const std::string& data) {
+    auto w = artifacts_->Create(id, name);
+    if (!w.ok()) return w.status();
+    DEM_RETURN_IF_ERROR((*w)->Append(data));
+    Result<ArtifactRecord> rec = (*w)->Seal();
+    if (!rec.ok()) return rec.status();
+    return store_->PutArtifact(id, lease, *rec, [&] { return (*w)->Place(); });
+  }
+  // The whole file through the checking reader, or the reader's error.
+  std::string ReadAll(int64_t id, const std::string& name, Status* st) {
+    Result<ArtifactRecord> rec = store_->GetArtifact(id, name);
+    if (!rec.ok()) {
+      *st = rec.status();
+      return "";
+    }
+    auto r = artifacts_->OpenReader(id, *rec);
+    if (!r.ok()) {
+      *st = r.status();
+      return "";
+    }
+    std::string out, buf(1 << 20, '\0');
+    while (true) {
+      Result<size_t> n = (*r)->Read(buf.data(), buf.size());
+      if (!n.ok()) {
+        *st = n.status();
+        return out;
+      }
+      if (*n == 0) break;
+      out.append(buf.data(), *n);
+    }
+    *st = Status::Ok();
+    return out;
   }
   std::set<std::string> Specs() {
     std::set<std::string> out;
@@ -191,6 +228,29 @@ TEST_F(FaultTest, AFailingFsyncOfTheFileOrItsFolderRecordsNothing) {
   });
   EXPECT_EQ(placed.code(), Status::Code::kIoError) << placed.message();
   EXPECT_EQ(store_->GetArtifact(c->id, "result.json").status().code(), Status::Code::kNotFound);
+}
+
+// The power goes while a second file is being uploaded: after the restart the first file,
+// acknowledged, is there whole (what was synced survives), and nothing of the second is
+// recorded or left under its name.
+TEST_F(FaultTest, PowerLossDuringAnUploadKeepsTheFilesAcknowledgedBefore) {
+  auto c = store_->AddCase(Case(0), "", 0);
+  ASSERT_TRUE(c.ok());
+  auto lease = store_->LeaseNext("w", 0, 1000);
+  ASSERT_TRUE(lease.ok() && lease->has_value());
+  const std::string first(5000, 'a'), second(8000, 'b');
+  ASSERT_TRUE(Upload(c->id, (*lease)->lease_id, "result.json", first).ok());
+  env_->TearAt(3000);  // inside the second file's bytes
+  const Status st = Upload(c->id, (*lease)->lease_id, "timeseries.csv", second);
+  EXPECT_FALSE(st.ok());
+  EXPECT_TRUE(env_->crashed());
+  RestartOnTheRealDisk();
+  Status read;
+  EXPECT_EQ(ReadAll(c->id, "result.json", &read), first);
+  EXPECT_TRUE(read.ok()) << read.message();
+  EXPECT_EQ(ReadAll(c->id, "timeseries.csv", &read), "");
+  EXPECT_EQ(read.code(), Status::Code::kNotFound);
+  EXPECT_FALSE(fs::exists(CaseFolder(c->id) / "timeseries.csv"));
 }
 
 // A recorded file damaged on disk afterwards (a lost or torn write of the same size): the
