@@ -117,11 +117,8 @@ TEST(MoveBoundsTest, AReferenceAtInfinityFailsEveryComparison) {
   blocks.Begin(1);
   {
     MoveBlocks::Adder add(&blocks, 0);
-    MoveBox a, b;
-    a.Add({-inf, 0, 0});
-    b.Add({0, 0, 0});
-    add.Add(0, a);
-    add.Add(1, b);
+    add.AddSphere(0, {-inf, 0, 0});
+    add.AddSphere(1, {0, 0, 0});
   }
   EXPECT_FALSE(blocks.NearBound(1) <= 1.0);
 }
@@ -154,12 +151,19 @@ TEST(MoveBoundsTest, BlocksHideNoPairThatCanTouch) {
       const size_t u0 = bodies.size() * t / threads, u1 = bodies.size() * (t + 1) / threads;
       for (size_t u = u0; u < u1; ++u) {
         MoveBox box;
-        for (const Vec3& d : bodies[u].d) box.Add(d);
-        add.Add(static_cast<int>(u), box);
+        double max2 = 0;
+        for (const Vec3& d : bodies[u].d) {
+          box.Add(d);
+          max2 = std::max(max2, Norm2(d));
+        }
+        add.Add(static_cast<int>(u), box, max2);
       }
     }
     const Moves m = GlobalMoves(bodies);
     const double near = blocks.NearBound(threads);
+    // The blocks gather the global bounds too (the engine takes them from there).
+    EXPECT_EQ(blocks.global().PairBound(), m.PairBound());
+    EXPECT_EQ(blocks.global().Largest(), m.Largest());
     // The definitions, by brute force over the blocks (floor(ref / side) on each axis): bodies
     // of blocks at most one apart on every axis moved against each other by at most `near`;
     // bodies of blocks farther apart were more than `side` apart on that axis.

@@ -212,8 +212,8 @@ class Engine {
   // Places clump members from their clumps.
   void UpdateClumpMembers();
   // Places clump k's members for its orientation matrix `rot`, adding their displacements
-  // since the last neighbour build to `m` (as one body's) and to `blocks` (if not null).
-  void PlaceMembers(long k, const Eigen::Matrix3d& rot, Moves* m, MoveBlocks::Adder* blocks);
+  // since the last neighbour build to `blocks` (if not null), as one body's.
+  void PlaceMembers(long k, const Eigen::Matrix3d& rot, MoveBlocks::Adder* blocks);
   // MoveBlocks::Assign from x_at_build.
   void AssignMoveBlocks();
   void ZeroLoads();

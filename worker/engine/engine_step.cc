@@ -86,8 +86,6 @@ inline Vec3 RotateT(const Eigen::Matrix3d& m, Vec3 v) {
 
 }  // namespace
 
-#pragma omp declare reduction(moves : Moves : omp_out.Merge(omp_in)) initializer(omp_priv = Moves{})
-
 void Engine::Step() {
   const double timed_before = times.total();
   const Clock::time_point t0 = Clock::now();
@@ -390,25 +388,25 @@ void Engine::KickDrift() {
   move_blocks.Begin(threads);
   const double hd = 0.5 * dt;
   const long nc = static_cast<long>(c.size());
-  Moves mv;
-#pragma omp parallel num_threads(threads) reduction(moves : mv)
+#pragma omp parallel num_threads(threads)
   {
-    MoveBlocks::Adder blocks(&move_blocks, omp_get_thread_num());
+    const int tid = omp_get_thread_num();
+    {
+      // Free spheres, into an adder of their own: its run stays in registers (the clump
+      // loop's has its address taken), and each sphere is its own body.
+      MoveBlocks::Adder free_blocks(&move_blocks, tid);
 #pragma omp for schedule(static) nowait
-    for (long i = 0; i < n; ++i) {
-      if (s.clump[i] < 0) {
-        s.k[i].v += h * (s.inv_mass[i] * s.load[i].f + grav);
-        s.k[i].w += (h * s.inv_inertia[i]) * s.load[i].t;
-        s.p[i].x += dt * s.k[i].v;
-        const Vec3 d = s.p[i].x - x_at_build[i];
-        mv.AddDisplacement(d);
-        mv.AddBody(Norm2(d));
-        MoveBox b;
-        b.Add(d);
-        blocks.Add(free_unit[i], b);
-        s.load[i] = SphereLoad{};
+      for (long i = 0; i < n; ++i) {
+        if (s.clump[i] < 0) {
+          s.k[i].v += h * (s.inv_mass[i] * s.load[i].f + grav);
+          s.k[i].w += (h * s.inv_inertia[i]) * s.load[i].t;
+          s.p[i].x += dt * s.k[i].v;
+          free_blocks.AddSphere(free_unit[i], s.p[i].x - x_at_build[i]);
+          s.load[i] = SphereLoad{};
+        }
       }
     }
+    MoveBlocks::Adder blocks(&move_blocks, tid);
     // Clumps: kick, drift, rotate, then place their members (one pass).
 #pragma omp for schedule(static)
     for (long k = 0; k < nc; ++k) {
@@ -429,15 +427,14 @@ void Engine::KickDrift() {
       c.q[k] = q;
       const Eigen::Matrix3d rot = q.toRotationMatrix();
       c.w[k] = Rotate(rot, {lb.x * inv.x, lb.y * inv.y, lb.z * inv.z});
-      PlaceMembers(k, rot, &mv, &blocks);
+      PlaceMembers(k, rot, &blocks);
     }
   }
-  moves = mv;
   near_bound = move_blocks.NearBound(threads);
+  moves = move_blocks.global();
 }
 
-void Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot, Moves* m,
-                          MoveBlocks::Adder* blocks) {
+void Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot, MoveBlocks::Adder* blocks) {
   double max2 = 0.0;
   MoveBox box;
   const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
@@ -451,16 +448,13 @@ void Engine::PlaceMembers(long k, const Eigen::Matrix3d& rot, Moves* m,
     box.Add(d);
     max2 = std::max(max2, Norm2(d));
   }
-  m->box.Merge(box);
-  m->AddBody(max2);
-  if (blocks != nullptr) blocks->Add(static_cast<int>(k), box);
+  if (blocks != nullptr) blocks->Add(static_cast<int>(k), box, max2);
 }
 
 void Engine::UpdateClumpMembers() {
   const long nc = static_cast<long>(c.size());
-  Moves mv;
-#pragma omp parallel for num_threads(threads) schedule(static) reduction(moves : mv)
-  for (long k = 0; k < nc; ++k) PlaceMembers(k, c.q[k].toRotationMatrix(), &mv, nullptr);
+#pragma omp parallel for num_threads(threads) schedule(static)
+  for (long k = 0; k < nc; ++k) PlaceMembers(k, c.q[k].toRotationMatrix(), nullptr);
 }
 
 }  // namespace dem

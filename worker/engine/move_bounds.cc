@@ -83,11 +83,13 @@ void MoveBlocks::Assign(const std::vector<Vec3>& ref, double side, double reach,
           forward_[13 * b + q++] = Find({cells_[b].x + dx, cells_[b].y + dy, cells_[b].z + dz});
   }
   box_.resize(std::max(threads, 1));
+  top_.resize(box_.size());
   valid_ = true;
 }
 
 void MoveBlocks::Begin(int threads) {
   if (static_cast<int>(box_.size()) < threads) box_.resize(threads);
+  top_.assign(std::max<size_t>(box_.size(), threads), Moves{});
   for (int t = 0; t < threads; ++t) box_[t].assign(cells_.size(), MoveBox{});
 }
 
@@ -95,6 +97,9 @@ double MoveBlocks::NearBound(int threads) {
   std::vector<MoveBox>& all = box_[0];
   for (int t = 1; t < threads; ++t)
     for (size_t b = 0; b < all.size(); ++b) all[b].Merge(box_[t][b]);
+  global_ = Moves{};
+  for (const MoveBox& m : all) global_.box.Merge(m);
+  for (int t = 0; t < threads; ++t) global_.Merge(top_[t]);  // (their boxes are empty)
   double worst = 0.0;
   for (size_t b = 0; b < all.size(); ++b) {
     const double own = all[b].Diagonal();

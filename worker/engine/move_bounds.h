@@ -101,36 +101,65 @@ class MoveBlocks {
   void Invalidate() { valid_ = false; }
   // Empties every thread's boxes (before they add).
   void Begin(int threads);
-  // One thread's adder: keeps the box of the block it is in until a unit of another block
-  // comes (consecutive units mostly share one: writing each through to memory made the loop
-  // wait on its own stores). The destructor writes out the last one.
+  // One thread's adder: keeps the displacements of the block it is in until a unit of another
+  // block comes (consecutive units mostly share one: writing each through to memory made the
+  // loop wait on its own stores). The destructor writes out the last one.
   class Adder {
    public:
-    Adder(MoveBlocks* m, int thread) : of_(m->block_of_.data()), out_(m->box_[thread].data()) {}
+    Adder(MoveBlocks* m, int thread)
+        : of_(m->block_of_.data()), out_(m->box_[thread].data()), top_(&m->top_[thread]) {}
     ~Adder() {
-      if (cur_ >= 0) out_[cur_].Merge(box_);
+      if (cur_ >= 0) out_[cur_].Merge(run_);
+      top_->AddBody(first2_);
+      top_->AddBody(second2_);
     }
-    // The box around the displacements of unit u's spheres.
-    void Add(int u, const MoveBox& b) {
-      const int id = of_[u];
-      if (id != cur_) {
-        if (cur_ >= 0) out_[cur_].Merge(box_);
-        cur_ = id;
-        box_ = b;
-      } else {
-        box_.Merge(b);
-      }
+    // Unit u's spheres' displacements: their box, and the largest squared |d| among them (one
+    // body's).
+    void Add(int u, const MoveBox& box, double max2) {
+      Block(u);
+      run_.Merge(box);
+      Body(max2);
+    }
+    // Unit u is one free sphere displaced by d.
+    void AddSphere(int u, Vec3 d) {
+      Block(u);
+      run_.Add(d);
+      Body(Norm2(d));
     }
 
    private:
+    void Block(int u) {
+      const int id = of_[u];
+      if (id == cur_) return;
+      if (cur_ >= 0) out_[cur_].Merge(run_);
+      cur_ = id;
+      run_ = MoveBox{};
+    }
+    // The thread's two largest over all its bodies (not per block: a maximum that restarts
+    // from 0 at every block made the comparisons unpredictable).
+    void Body(double max2) {
+      if (max2 > second2_) {
+        if (max2 > first2_) {
+          second2_ = first2_;
+          first2_ = max2;
+        } else {
+          second2_ = max2;
+        }
+      }
+    }
     const int* of_;
     MoveBox* out_;
+    Moves* top_;
     int cur_ = -1;
-    MoveBox box_;
+    MoveBox run_;
+    double first2_ = 0, second2_ = 0;
   };
   // The largest diagonal of the box around the displacements of two neighbouring blocks (or
-  // of one), over all of them; NaN when some displacement is infinite.
+  // of one), over all of them; NaN when some displacement is infinite. Also gathers every
+  // block's into global().
   double NearBound(int threads);
+  // After NearBound: every unit's displacements together (the global bounds).
+  const Moves& global() const { return global_; }
   // Spheres of blocks that are not neighbours cannot touch while the largest |d| is at most
   // this: side / 2 - reach, less a margin for the rounding of the block indices.
   double far_limit() const { return far_limit_; }
@@ -154,6 +183,8 @@ class MoveBlocks {
   uint32_t mask_ = 0;
   int bits_ = 0;
   std::vector<std::vector<MoveBox>> box_;  // [thread][block]
+  std::vector<Moves> top_;                 // [thread]: its bodies' two largest squared |d|
+  Moves global_;
 };
 
 }  // namespace dem
