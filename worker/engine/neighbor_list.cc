@@ -87,6 +87,15 @@ struct Level {
         }
       return;
     }
+    // A range of more cells than the level occupies (a sphere of a huge radius, found by
+    // tests/fuzz in a checkpoint: billions of look-ups) is covered by every item at once; the
+    // candidates are tested by distance, and rows are sorted, so the list is the same.
+    const double range = (static_cast<double>(b.x) - a.x + 1) * (static_cast<double>(b.y) - a.y + 1) *
+                         (static_cast<double>(b.z) - a.z + 1);
+    if (range > static_cast<double>(cells.size())) {
+      if (!cells.empty()) f(0, cell_start[cells.size()]);
+      return;
+    }
     for (int z = a.z; z <= b.z; ++z)
       for (int y = a.y; y <= b.y; ++y)
         for (int x = a.x; x <= b.x; ++x) {
