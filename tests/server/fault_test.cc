@@ -269,27 +269,8 @@ TEST_F(FaultTest, AFileDamagedOnDiskIsNotServedWhole) {
   ASSERT_TRUE(store_->PutArtifact(c->id, (*lease)->lease_id, *rec, [&] {
     return (*w)->Place();
   }).ok());
-  auto read_all = [&](Status* st) {
-    auto r = artifacts_->OpenReader(c->id, *store_->GetArtifact(c->id, "timeseries.csv"));
-    if (!r.ok()) {
-      *st = r.status();
-      return std::string();
-    }
-    std::string out, buf(1 << 20, '\0');
-    while (true) {
-      Result<size_t> n = (*r)->Read(buf.data(), buf.size());
-      if (!n.ok()) {
-        *st = n.status();
-        return out;
-      }
-      if (*n == 0) break;
-      out.append(buf.data(), *n);
-    }
-    *st = Status::Ok();
-    return out;
-  };
   Status st;
-  EXPECT_EQ(read_all(&st), data);
+  EXPECT_EQ(ReadAll(c->id, "timeseries.csv", &st), data);
   EXPECT_TRUE(st.ok()) << st.message();
   {  // a page of zeros where the data was: same size
     std::fstream f(CaseFolder(c->id) / "timeseries.csv", std::ios::in | std::ios::out |
@@ -297,7 +278,7 @@ TEST_F(FaultTest, AFileDamagedOnDiskIsNotServedWhole) {
     f.seekp(1 << 20);
     f.write(std::string(4096, '\0').data(), 4096);
   }
-  const std::string got = read_all(&st);
+  const std::string got = ReadAll(c->id, "timeseries.csv", &st);
   EXPECT_EQ(st.code(), Status::Code::kIoError);
   EXPECT_NE(st.message().find("damaged on disk"), std::string::npos) << st.message();
   EXPECT_LT(got.size(), data.size());
