@@ -21,6 +21,13 @@ Status CheckWorkerId(const std::string& id) {
   return Status::Ok();
 }
 
+bool IsLowerHexDigest(const std::string& s) {
+  if (s.size() != 64) return false;
+  for (char c : s)
+    if (!((c >= '0' && c <= '9') || (c >= 'a' && c <= 'f'))) return false;
+  return true;
+}
+
 }  // namespace
 
 grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseRequest* req,
@@ -109,23 +116,29 @@ grpc::Status WorkerServiceImpl::StreamProgress(
   return grpc::Status::OK;
 }
 
-grpc::Status WorkerServiceImpl::UploadArtifact(grpc::ServerContext* ctx,
-                                               grpc::ServerReader<v1::UploadChunk>* reader,
-                                               v1::UploadReply* resp) {
-  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
+grpc::Status WorkerServiceImpl::Upload(const grpc::ServerContext& ctx,
+                                       grpc::ServerReaderInterface<v1::UploadChunk>* reader,
+                                       v1::UploadReply* resp) {
+  DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(ctx, Role::kWorker));
   v1::UploadChunk chunk;
   if (!reader->Read(&chunk))
     return {grpc::StatusCode::INVALID_ARGUMENT, "an upload needs at least one chunk"};
   DEM_GRPC_ASSIGN(id, ParseId(chunk.case_id(), 'c', "case_id"));
   const std::string lease = chunk.lease_id();
-  const bool has_total = chunk.has_total_bytes();  // unset: an older worker, not checked
+  // Size and digest are required: without them a stream cut short, or a message that did not
+  // parse (gRPC reads both like the end of the stream), would be stored as a shorter file.
+  if (!chunk.has_total_bytes())
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "total_bytes: required in the first chunk (the whole file's size in bytes)"};
   const int64_t total = chunk.total_bytes();
   const std::string sha256 = chunk.sha256();
-  if (has_total && !(total >= 0 && total <= kMaxArtifactBytes))
+  if (!(total >= 0 && total <= kMaxArtifactBytes))
     return {grpc::StatusCode::INVALID_ARGUMENT,
             "total_bytes = " + std::to_string(total) + " is out of range; allowed [0, 4 GiB]"};
-  if (sha256.size() > 64)
-    return {grpc::StatusCode::INVALID_ARGUMENT, "sha256 must be 64 hex digits"};
+  if (!IsLowerHexDigest(sha256))
+    return {grpc::StatusCode::INVALID_ARGUMENT,
+            "sha256: required in the first chunk, 64 lower-case hex digits (the whole file's "
+            "SHA-256); got " + std::to_string(sha256.size()) + " characters"};
   DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->CheckLease(id, lease)));
   DEM_GRPC_ASSIGN(writer, b_->artifacts->Create(id, chunk.name()));
   do {
@@ -136,12 +149,12 @@ grpc::Status WorkerServiceImpl::UploadArtifact(grpc::ServerContext* ctx,
     DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(writer->Append(chunk.data())));
   } while (reader->Read(&chunk));
   DEM_GRPC_ASSIGN(record, writer->Seal());
-  if (has_total && record.size_bytes != total)
+  if (record.size_bytes != total)
     return {grpc::StatusCode::DATA_LOSS,
             "upload of \"" + record.name + "\" ended after " + std::to_string(record.size_bytes) +
                 " of its " + std::to_string(total) +
                 " bytes (the stream broke or a message did not parse); nothing was stored"};
-  if (!sha256.empty() && record.sha256 != sha256)
+  if (record.sha256 != sha256)
     return {grpc::StatusCode::DATA_LOSS, "upload of \"" + record.name +
                                              "\": the bytes received have SHA-256 " +
                                              record.sha256 + ", not the " + sha256 +

@@ -20,7 +20,13 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
       grpc::ServerContext* ctx,
       grpc::ServerReaderWriter<v1::ProgressReply, v1::ProgressReport>* stream) override;
   grpc::Status UploadArtifact(grpc::ServerContext* ctx, grpc::ServerReader<v1::UploadChunk>* reader,
-                              v1::UploadReply* resp) override;
+                              v1::UploadReply* resp) override {
+    return Upload(*ctx, reader, resp);
+  }
+  // UploadArtifact over any reader of chunks (tests/fuzz/fuzz_upload.cc feeds it its own).
+  grpc::Status Upload(const grpc::ServerContext& ctx,
+                      grpc::ServerReaderInterface<v1::UploadChunk>* reader,
+                      v1::UploadReply* resp);
   grpc::Status Complete(grpc::ServerContext* ctx, const v1::CompleteRequest* req,
                         v1::CompleteReply* resp) override;
   grpc::Status Fail(grpc::ServerContext* ctx, const v1::FailRequest* req,

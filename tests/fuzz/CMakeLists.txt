@@ -11,7 +11,8 @@ set(DEM_FUZZ_TARGETS
     "fuzz_checkpoint:dem_scene"
     "fuzz_resume:dem_scene"
     "fuzz_request:dem_server"
-    "fuzz_artifact:dem_server")
+    "fuzz_artifact:dem_server"
+    "fuzz_upload:dem_server")
 set(DEM_FUZZ_NAMES "")
 foreach(entry ${DEM_FUZZ_TARGETS})
   string(REPLACE ":" ";" parts ${entry})

@@ -4,6 +4,7 @@ clients, and a case submitted and read back.
 
 Run one: DEMSVC_BUILD=build python3 tests/service/api_test.py BadRequestTest
 """
+import hashlib
 import json
 import math
 import os
@@ -218,10 +219,12 @@ class BadRequestTest(ServiceCase):
             work.Complete(pb.ws.CompleteRequest(case_id=ok.case.id, lease_id="not-mine"))
         self.assertEqual(cm.exception.code(), grpc.StatusCode.FAILED_PRECONDITION)
         bad_name = iter([pb.ws.UploadChunk(case_id=ok.case.id, lease_id=lease.lease_id,
-                                           name="../../etc/passwd", data=b"x")])
+                                           name="../../etc/passwd", data=b"x", total_bytes=1,
+                                           sha256=hashlib.sha256(b"x").hexdigest())])
         with self.assertRaises(grpc.RpcError) as cm:
             work.UploadArtifact(bad_name)
         self.assertEqual(cm.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertIn("name", cm.exception.details())
         # demctl names the flag or the field too, with distinct exit codes.
         r = s.demctl("submit", "--slope", "95", "--stone", "30")
         self.assertEqual(r.returncode, 6)

@@ -96,7 +96,16 @@ class HostileTest(ServiceCase):
                                       pb.ws.UploadChunk(data=data[4000:])]))
         self.assertEqual(cm.exception.code(), grpc.StatusCode.DATA_LOSS)
         self.assertIn("not the " + "0" * 64 + " announced", cm.exception.details())
-        # Nothing of either was recorded, so nothing is served.
+        # Without the size or the digest a cut stream could not be told from the end: refused,
+        # naming the field.
+        for kw, field in (({"sha256": digest}, "total_bytes"),
+                          ({"total_bytes": len(data)}, "sha256"),
+                          ({"total_bytes": len(data), "sha256": digest.upper()}, "sha256")):
+            with self.assertRaises(grpc.RpcError) as cm:
+                work.UploadArtifact(iter([first(**kw), pb.ws.UploadChunk(data=data[4000:])]))
+            self.assertEqual(cm.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+            self.assertIn(field + ":", cm.exception.details())
+        # Nothing of these was recorded, so nothing is served.
         with self.assertRaises(grpc.RpcError) as cm:
             list(jobs.DownloadArtifact(pb.js.DownloadArtifactRequest(case_id=lease.case_id,
                                                                      name="series.csv")))
