@@ -16,7 +16,7 @@ import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
-from harness import DEMCTL, DEMD, WORKER, free_port, stubs, wait_for  # noqa: E402
+from harness import CHEAP_OVERRIDES, DEMCTL, DEMD, WORKER, free_port, stubs, wait_for  # noqa: E402
 from service_test import ServiceCase  # noqa: E402
 
 import grpc  # noqa: E402
@@ -207,6 +207,80 @@ class HostileTest(ServiceCase):
             server.stop(0)
         self.assertTrue(os.path.exists(os.path.join(victim, "keep.txt")), out)
         self.assertIn("not of the form c-N", out)
+
+    def test_a_worker_checks_what_demd_says_it_stored(self):
+        # 18.3, the worker's half: it compared nothing in demd's upload reply. A fake demd here
+        # answers every upload with another size and digest than were sent: the worker tries a
+        # few times, never completes the case, and fails it (for a retry) saying why.
+        pb = stubs()
+        from concurrent import futures
+        d = self.make("reply")
+        calls = {"lease": 0, "uploads": [], "complete": 0, "fail": []}
+
+        class FakeDemd(pb.ws_grpc.WorkerServiceServicer):
+            def Lease(self, request, context):
+                if calls["lease"]:
+                    time.sleep(min(request.wait_s, 1))
+                    context.abort(grpc.StatusCode.NOT_FOUND, "no queued case")
+                calls["lease"] += 1
+                spec = pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")
+                for k, v in CHEAP_OVERRIDES.items():
+                    setattr(spec.overrides, k, v)
+                return pb.ws.LeaseResponse(case_id="c-1", lease_id="l", spec=spec,
+                                           deadline_unix_ms=int(time.time() * 1000) + 60000,
+                                           attempt=1)
+
+            def StreamProgress(self, request_iterator, context):
+                for report in request_iterator:
+                    yield pb.ws.ProgressReply(
+                        deadline_unix_ms=int(time.time() * 1000) + 60000)
+                    if report.last:
+                        return
+
+            def UploadArtifact(self, request_iterator, context):
+                chunks = list(request_iterator)
+                calls["uploads"].append((chunks[0].name, chunks[0].total_bytes,
+                                         chunks[0].sha256))
+                return pb.ws.UploadReply(size_bytes=1, sha256="0" * 64)
+
+            def Complete(self, request, context):
+                calls["complete"] += 1
+                return pb.ws.CompleteReply()
+
+            def Fail(self, request, context):
+                calls["fail"].append(request)
+                return pb.ws.FailReply()
+
+            def FinishedCases(self, request, context):
+                return pb.ws.FinishedCasesReply()
+
+        server = grpc.server(futures.ThreadPoolExecutor(max_workers=8))
+        pb.ws_grpc.add_WorkerServiceServicer_to_server(FakeDemd(), server)
+        port = server.add_insecure_port("127.0.0.1:0")
+        server.start()
+        work = os.path.join(d.dir, "work")
+        os.makedirs(work)
+        worker = subprocess.Popen([WORKER, "serve", "--server", "127.0.0.1:%d" % port, "--work",
+                                   work, "--threads", "1"], stdout=subprocess.PIPE,
+                                  stderr=subprocess.STDOUT, text=True)
+        try:
+            wait_for(lambda: calls["fail"], 240, "the worker to fail the case")
+            self.assertIsNone(worker.poll(), "the worker died")
+        finally:
+            worker.terminate()
+            out = worker.communicate(timeout=30)[0]
+            server.stop(0)
+        self.assertEqual(calls["complete"], 0, out)
+        first = calls["uploads"][0]
+        self.assertEqual([u for u in calls["uploads"] if u[0] == first[0]], [first] * 3, out)
+        self.assertEqual(len(calls["uploads"]), 3, out)  # it stops at the first file lost
+        self.assertEqual(len(first[2]), 64)
+        fail = calls["fail"][0]
+        self.assertFalse(fail.permanent)
+        self.assertFalse(fail.handback)
+        self.assertIn("demd stored 1 bytes, SHA-256 " + "0" * 64, fail.reason)
+        self.assertIn("sent %d, %s" % (first[1], first[2]), fail.reason)
+        self.assertIn("3 uploads lost; giving up", fail.reason)
 
     def test_a_long_reason_cut_inside_a_character_leaves_listings_working(self):
         # 18.4: the reason was cut at byte 2,000 inside a character; from then on GetCase of
