@@ -15,11 +15,11 @@ namespace {
 // A length-delimited field 999 of n bytes: what an old row padded by a client holds.
 std::string UnknownField(size_t n) {
   std::string s;
-  s += static_cast<char>((999 << 3 | 2) & 0x7f | 0x80);
+  s += static_cast<char>(((999 << 3 | 2) & 0x7f) | 0x80);
   s += static_cast<char>((999 << 3 | 2) >> 7);
   size_t v = n;
   while (v >= 0x80) {
-    s += static_cast<char>(v & 0x7f | 0x80);
+    s += static_cast<char>((v & 0x7f) | 0x80);
     v >>= 7;
   }
   s += static_cast<char>(v);

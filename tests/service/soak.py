@@ -176,6 +176,7 @@ class Soak:
         next_demd_kill = t0 + a.kill_demd_every
         worker_kills = demd_kills = 0
         last_life = first
+        before_kill = []  # each life's figures just before its SIGKILL
         while time.monotonic() - t0 < a.seconds:
             now = time.monotonic()
             if now >= next_worker_kill:
@@ -186,6 +187,7 @@ class Soak:
                 worker_kills += 1
                 next_worker_kill = now + a.kill_worker_every
             if now >= next_demd_kill:
+                before_kill.append(proc_status(s.demd.pid))
                 s.demd.send_signal(signal.SIGKILL)
                 s.demd.wait()
                 s.start_demd()
@@ -245,6 +247,10 @@ class Soak:
               "threads %s, at the end RSS %s, threads %s" %
               (first.get("VmRSS"), first.get("Threads"), last_life.get("VmRSS"),
                last_life.get("Threads"), end_of_life.get("VmRSS"), end_of_life.get("Threads")))
+        if before_kill:
+            print("soak: each killed life just before its SIGKILL: RSS %s; threads %s" %
+                  (", ".join(b.get("VmRSS", "?") for b in before_kill),
+                   ", ".join(b.get("Threads", "?") for b in before_kill)))
         # Every case ended cancelled was one a cancel was sent for.
         stray = [c.id for c in cases if self.pb.job.JobState.Name(c.state) ==
                  "JOB_STATE_CANCELLED" and c.id not in self.cancelled]
