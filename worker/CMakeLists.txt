@@ -7,9 +7,11 @@ target_link_libraries(dem_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
 # -Wno-psabi: the lane packs are passed by value between inline functions only; GCC's note
 # that an AVX-sized vector changes the ABI on a non-AVX build does not apply.
 target_compile_options(dem_engine PRIVATE -fno-math-errno -Wno-psabi)
-# The contact loop is compiled for SSE2, AVX2 and AVX-512 and picked at run time; no FMA
-# contraction there, so that every width (and every worker's CPU) gives the same bits.
+# The contact loop and the clump motion are compiled for SSE2, AVX2 and AVX-512 and picked at
+# run time; no FMA contraction there, so that every width (and every worker's CPU) gives the
+# same bits.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/engine/pair_forces.cc
+                            ${CMAKE_CURRENT_SOURCE_DIR}/engine/clump_motion.cc
                             PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # Scene loading and the offline runner (JSON scenes); also engine-only.

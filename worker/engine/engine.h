@@ -70,6 +70,36 @@ struct ClumpArrays {
   size_t size() const { return x.size(); }
 };
 
+// m v and m^T v, written out (a clump's body frame to the world and back).
+inline Vec3 Rotate(const Eigen::Matrix3d& m, Vec3 v) {
+  return {m(0, 0) * v.x + m(0, 1) * v.y + m(0, 2) * v.z,
+          m(1, 0) * v.x + m(1, 1) * v.y + m(1, 2) * v.z,
+          m(2, 0) * v.x + m(2, 1) * v.y + m(2, 2) * v.z};
+}
+inline Vec3 RotateT(const Eigen::Matrix3d& m, Vec3 v) {
+  return {m(0, 0) * v.x + m(1, 0) * v.y + m(2, 0) * v.z,
+          m(0, 1) * v.x + m(1, 1) * v.y + m(2, 1) * v.z,
+          m(0, 2) * v.x + m(1, 2) * v.y + m(2, 2) * v.z};
+}
+
+// One step's constants for moving clumps (clump_motion.cc): the kick h, the step dt, dt / 2
+// and gravity.
+struct ClumpStep {
+  double h, dt, hd;
+  Vec3 grav;
+};
+// Clump k by one step: kick by h, drift over dt and the free rotation (DESIGN §3); its
+// rotation matrix after the step into *rot.
+void MoveClump(ClumpArrays& c, long k, const ClumpStep& p, Eigen::Matrix3d* rot);
+// A lane kernel: clumps k .. k + lanes - 1 by one step at once, bit for bit as MoveClump, their
+// matrices into rot[0 .. lanes); false, with nothing written, when one of them needs
+// MoveClump's sin/cos branch (|w| dt of 0.2 rad or more, or not finite): move those with
+// MoveClump then.
+using MoveClumpLanesFn = bool (*)(ClumpArrays& c, long k, const ClumpStep& p,
+                                  Eigen::Matrix3d* rot);
+// The kernel for `level` (resolved, not kAuto) and its lane count (at most 8).
+MoveClumpLanesFn ClumpLanes(SimdLevel level, int* lanes);
+
 struct BodyRef {
   bool clump = false;
   int index = 0;  // sphere index (free sphere) or clump index

@@ -15,75 +15,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
-// Rotates body-frame angular momentum `lb` and orientation `q` by the exact flow of the
-// sub-Hamiltonian L_k^2 / 2 I_k over time h: a rotation about body axis k by phi = h L_k / I_k
-// (`inv_inertia` holds the 1 / I_k).
-inline void RotateAboutBodyAxis(int k, double h, const Vec3& inv_inertia, Vec3& lb,
-                                Eigen::Quaterniond& q) {
-  const double lk = k == 0 ? lb.x : (k == 1 ? lb.y : lb.z);
-  const double ik = k == 0 ? inv_inertia.x : (k == 1 ? inv_inertia.y : inv_inertia.z);
-  const double phi = h * lk * ik;
-  // cos and sin of phi/2 (for the quaternion) and, by the double-angle formulas, of phi. The
-  // angle is tiny in a time step (|w| dt << 1): Taylor series are exact to rounding and far
-  // cheaper than sincos (8 % of a clump flow step). Below |phi/2| = 4e-3 (|w| < 800 rad/s at
-  // dt = 1e-5 s) the first omitted terms, x^6/720 and x^7/5040, are under 6e-18 of the value,
-  // and the short series with constant multipliers (x2 / 12 etc. are divisions: GCC may not
-  // turn them into products) shortens the dependent chain of a step's five rotations; below
-  // 0.1, terms to x^9.
-  const double x = 0.5 * phi;
-  double ch, sh;
-  if (std::abs(x) < 4e-3) {
-    const double x2 = x * x;
-    ch = 1 - x2 * (0.5 - x2 * (1.0 / 24));
-    sh = x * (1 - x2 * (1.0 / 6 - x2 * (1.0 / 120)));
-  } else if (std::abs(x) < 0.1) {
-    const double x2 = x * x;
-    ch = 1 - x2 / 2 * (1 - x2 / 12 * (1 - x2 / 30 * (1 - x2 / 56 * (1 - x2 / 90))));
-    sh = x * (1 - x2 / 6 * (1 - x2 / 20 * (1 - x2 / 42 * (1 - x2 / 72))));
-  } else {
-    ch = std::cos(x);
-    sh = std::sin(x);
-  }
-  const double cp = 1 - 2 * sh * sh, sp = 2 * sh * ch;
-  // lb <- Rot_k(-phi) lb
-  if (k == 0) {
-    const double y = cp * lb.y + sp * lb.z, z = -sp * lb.y + cp * lb.z;
-    lb.y = y;
-    lb.z = z;
-  } else if (k == 1) {
-    const double z = cp * lb.z + sp * lb.x, x = -sp * lb.z + cp * lb.x;
-    lb.z = z;
-    lb.x = x;
-  } else {
-    const double x = cp * lb.x + sp * lb.y, y = -sp * lb.x + cp * lb.y;
-    lb.x = x;
-    lb.y = y;
-  }
-  // q <- q * (ch, sh e_k): the product with a quaternion of one imaginary part, written out
-  // (Eigen's general product spends 16 multiplications where 8 give the same bits: the terms
-  // it adds for the zero parts are exact zeros).
-  const double w = q.w(), a = q.x(), b = q.y(), c = q.z();
-  if (k == 0) {
-    q = Eigen::Quaterniond(w * ch - a * sh, a * ch + w * sh, b * ch + c * sh, c * ch - b * sh);
-  } else if (k == 1) {
-    q = Eigen::Quaterniond(w * ch - b * sh, a * ch - c * sh, b * ch + w * sh, c * ch + a * sh);
-  } else {
-    q = Eigen::Quaterniond(w * ch - c * sh, a * ch + b * sh, b * ch - a * sh, c * ch + w * sh);
-  }
-}
-
-inline Vec3 Rotate(const Eigen::Matrix3d& m, Vec3 v) {
-  return {m(0, 0) * v.x + m(0, 1) * v.y + m(0, 2) * v.z,
-          m(1, 0) * v.x + m(1, 1) * v.y + m(1, 2) * v.z,
-          m(2, 0) * v.x + m(2, 1) * v.y + m(2, 2) * v.z};
-}
-inline Vec3 RotateT(const Eigen::Matrix3d& m, Vec3 v) {
-  return {m(0, 0) * v.x + m(1, 0) * v.y + m(2, 0) * v.z,
-          m(0, 1) * v.x + m(1, 1) * v.y + m(2, 1) * v.z,
-          m(0, 2) * v.x + m(1, 2) * v.y + m(2, 2) * v.z};
-}
-
-
 }  // namespace
 
 void Engine::Step() {
@@ -386,8 +317,11 @@ void Engine::KickDrift() {
   const long n = static_cast<long>(s.size());
   if (!move_blocks.assigned(s.size(), c.size())) AssignMoveBlocks();
   move_blocks.Begin(threads);
-  const double hd = 0.5 * dt;
   const long nc = static_cast<long>(c.size());
+  const ClumpStep step_const{h, dt, 0.5 * dt, grav};
+  int lanes = 1;
+  const MoveClumpLanesFn move_lanes = ClumpLanes(simd, &lanes);
+  const long groups = (nc + lanes - 1) / lanes;
 #pragma omp parallel num_threads(threads)
   {
     const int tid = omp_get_thread_num();
@@ -407,27 +341,20 @@ void Engine::KickDrift() {
       }
     }
     MoveBlocks::Adder blocks(&move_blocks, tid);
-    // Clumps: kick, drift, rotate, then place their members (one pass).
+    // Clumps: kick, drift, rotate, then place their members (one pass), `lanes` at a time
+    // (the same bits as one at a time; clump_motion.cc).
+    Eigen::Matrix3d rot[8];
 #pragma omp for schedule(static)
-    for (long k = 0; k < nc; ++k) {
-      c.v[k] += h * ((1.0 / c.mass[k]) * c.f[k] + grav);
-      c.ang_mom[k] += h * c.t[k];
-      c.x[k] += dt * c.v[k];
-      // Free rotation over dt by the symmetric splitting x(h/2) y(h/2) z(h) y(h/2) x(h/2).
-      Eigen::Quaterniond q = c.q[k];
-      Vec3 lb = RotateT(q.toRotationMatrix(), c.ang_mom[k]);
-      const Vec3 in = c.inertia[k];
-      const Vec3 inv{1.0 / in.x, 1.0 / in.y, 1.0 / in.z};
-      RotateAboutBodyAxis(0, hd, inv, lb, q);
-      RotateAboutBodyAxis(1, hd, inv, lb, q);
-      RotateAboutBodyAxis(2, dt, inv, lb, q);
-      RotateAboutBodyAxis(1, hd, inv, lb, q);
-      RotateAboutBodyAxis(0, hd, inv, lb, q);
-      q.normalize();
-      c.q[k] = q;
-      const Eigen::Matrix3d rot = q.toRotationMatrix();
-      c.w[k] = Rotate(rot, {lb.x * inv.x, lb.y * inv.y, lb.z * inv.z});
-      PlaceMembers(k, rot, &blocks);
+    for (long g = 0; g < groups; ++g) {
+      const long k0 = g * lanes, k1 = std::min(nc, k0 + lanes);
+      if (k1 - k0 == lanes && move_lanes(c, k0, step_const, rot)) {
+        for (long k = k0; k < k1; ++k) PlaceMembers(k, rot[k - k0], &blocks);
+      } else {
+        for (long k = k0; k < k1; ++k) {
+          MoveClump(c, k, step_const, &rot[0]);
+          PlaceMembers(k, rot[0], &blocks);
+        }
+      }
     }
   }
   near_bound = move_blocks.NearBound(threads);

@@ -8,32 +8,10 @@
 #include <cmath>
 #include <vector>
 
-#if defined(__x86_64__) || defined(__i386__)
-#include <immintrin.h>
-#endif
-
 #include "worker/engine/engine.h"
+#include "worker/engine/simd_dispatch.h"
 
-// Which widths this build has. The generic x86-64 build (SSE2) adds AVX2 and AVX-512 regions
-// and picks at run time. A build that already targets AVX or wider for everything
-// (DEMSVC_NATIVE) has one width, the widest its flags allow; so does a non-x86 build (2 lanes
-// of the compiler's generic vectors), and a clang build (tests/fuzz: clang does not take the
-// `#pragma GCC target` regions), which has the SSE2 kernel only.
-#if defined(__x86_64__) && !defined(__AVX__) && !defined(__clang__)
-#define DEMSVC_DISPATCH_X86 1
-#define DEMSVC_LANES 2
-#define DEMSVC_BASE_LEVEL kSse2
-#elif defined(__AVX512F__) && defined(__AVX512DQ__) && defined(__AVX512VL__)
-#define DEMSVC_LANES 8
-#define DEMSVC_BASE_LEVEL kAvx512
-#elif defined(__AVX2__)
-#define DEMSVC_LANES 4
-#define DEMSVC_BASE_LEVEL kAvx2
-#else
-#define DEMSVC_LANES 2
-#define DEMSVC_BASE_LEVEL kSse2
-#endif
-
+#define DEMSVC_LANES DEMSVC_BASE_LANES
 #define DEMSVC_SIMD_NS simd_base
 #include "worker/engine/lanes-inl.h"
 #include "worker/engine/hertz_mindlin_lanes-inl.h"
