@@ -45,12 +45,13 @@ struct Level {
   Cell lo{0, 0, 0};
   int nx = 0, ny = 0, nz = 0;
   // Hashed: occupied cells by id, the table maps a cell to its id (or -1), and for each cell
-  // the ids of the 27 around it (-1: empty), looked up once per cell rather than per sphere.
+  // the ids of the 13 of its forward half-shell (ForForward; -1: empty), looked up once per
+  // cell rather than per sphere.
   std::vector<Cell> cells;
   int bits = 0;
   uint32_t mask = 0;
   std::vector<int> table;
-  std::vector<int> around;
+  std::vector<int> forward;
   // Items: members by cell.
   std::vector<int> item_cell;     // the cell of each item
   std::vector<int> item_count;    // BuildSphereList's row length of each item
@@ -115,21 +116,8 @@ struct Level {
       ForCells({cc.x - 1, cc.y - 1, cc.z + 1}, {cc.x + 1, cc.y + 1, cc.z + 1}, f);
       return;
     }
-    const int* a = &around[27 * c];
-    for (int q = 14; q < 27; ++q)  // q = 9 (dz + 1) + 3 (dy + 1) + dx + 1; 13 is the cell
-      if (a[q] >= 0) f(cell_start[a[q]], cell_start[a[q] + 1]);
-  }
-  // Same as ForCells over the 27 cells around member k's cell.
-  template <class F>
-  void ForAround(int k, F&& f) const {
-    if (dense) {
-      const int c = member_cell[k];
-      const Cell cc{lo.x + c % nx, lo.y + (c / nx) % ny, lo.z + c / (nx * ny)};
-      ForCells({cc.x - 1, cc.y - 1, cc.z - 1}, {cc.x + 1, cc.y + 1, cc.z + 1}, f);
-      return;
-    }
-    const int* a = &around[27 * member_cell[k]];
-    for (int q = 0; q < 27; ++q)
+    const int* a = &forward[13 * c];
+    for (int q = 0; q < 13; ++q)
       if (a[q] >= 0) f(cell_start[a[q]], cell_start[a[q] + 1]);
   }
 
@@ -194,13 +182,17 @@ struct Level {
       items[pos] = {x[i].x, x[i].y, x[i].z, r[i], clump[i], i};
     }
     if (dense) return;
-    around.resize(27 * nc);
+    // The forward half-shell in ForForward's dense order: (+1, 0, 0), then y + 1 with
+    // x - 1 .. x + 1, then z + 1 with y - 1 .. y + 1 and x - 1 .. x + 1.
+    forward.resize(13 * nc);
     for (size_t c = 0; c < nc; ++c) {
+      const Cell cc = cells[c];
+      int* out = &forward[13 * c];
       int q = 0;
-      for (int dz = -1; dz <= 1; ++dz)
-        for (int dy = -1; dy <= 1; ++dy)
-          for (int dx = -1; dx <= 1; ++dx)
-            around[27 * c + q++] = Find({cells[c].x + dx, cells[c].y + dy, cells[c].z + dz});
+      out[q++] = Find({cc.x + 1, cc.y, cc.z});
+      for (int dx = -1; dx <= 1; ++dx) out[q++] = Find({cc.x + dx, cc.y + 1, cc.z});
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dx = -1; dx <= 1; ++dx) out[q++] = Find({cc.x + dx, cc.y + dy, cc.z + 1});
     }
   }
 };
