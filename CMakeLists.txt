@@ -51,6 +51,7 @@ endif()
 
 include_directories(${PROJECT_SOURCE_DIR})
 
+add_subdirectory(model)
 add_subdirectory(proto)
 add_subdirectory(worker)
 add_subdirectory(server)

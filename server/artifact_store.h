@@ -16,7 +16,7 @@
 
 #include "server/file_env.h"
 #include "server/job_store.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 struct evp_md_ctx_st;  // OpenSSL's EVP_MD_CTX
 

@@ -11,7 +11,7 @@
 #include <utility>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem::server {
 

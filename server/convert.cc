@@ -16,6 +16,15 @@ grpc::Status ToGrpcStatus(const Status& s) {
     case Status::Code::kIoError:
     case Status::Code::kInternal: return {grpc::StatusCode::INTERNAL, s.message()};
     case Status::Code::kCancelled: return {grpc::StatusCode::CANCELLED, s.message()};
+    case Status::Code::kUnauthenticated:
+      return {grpc::StatusCode::UNAUTHENTICATED, s.message()};
+    case Status::Code::kPermissionDenied:
+      return {grpc::StatusCode::PERMISSION_DENIED, s.message()};
+    case Status::Code::kUnavailable: return {grpc::StatusCode::UNAVAILABLE, s.message()};
+    case Status::Code::kDataLoss: return {grpc::StatusCode::DATA_LOSS, s.message()};
+    case Status::Code::kResourceExhausted:
+      return {grpc::StatusCode::RESOURCE_EXHAUSTED, s.message()};
+    case Status::Code::kAborted: return {grpc::StatusCode::ABORTED, s.message()};
   }
   return {grpc::StatusCode::UNKNOWN, s.message()};
 }

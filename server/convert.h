@@ -10,7 +10,7 @@
 
 #include "dem/v1/job.pb.h"
 #include "server/job_store.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 // In handlers: return a non-OK grpc::Status, or bind `lhs` to a Result's value.
 #define DEM_GRPC_RETURN_IF_ERROR(expr)           \

@@ -10,7 +10,7 @@
 #include <string>
 #include <string_view>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem::server {
 

@@ -300,7 +300,7 @@ Result<SubmitOutcome> SqliteJobStore::AddCase(const NewCase& c, const std::strin
   DEM_RETURN_IF_ERROR(ins.Run());
   const int64_t id = sqlite3_last_insert_rowid(db_);
   DEM_RETURN_IF_ERROR(txn.Commit());
-  return SubmitOutcome{id, false, {id}};
+  return SubmitOutcome{id, false, {id}, ""};
 }
 
 Result<SubmitOutcome> SqliteJobStore::AddSweep(const std::string& spec,

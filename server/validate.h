@@ -8,7 +8,7 @@
 #include <string>
 
 #include "dem/v1/case.pb.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem::server {
 

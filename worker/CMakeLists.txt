@@ -1,7 +1,7 @@
 # The DEM engine: a library with no gRPC, protobuf or SQLite dependency.
 file(GLOB DEM_ENGINE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*.cc)
 add_library(dem_engine STATIC ${DEM_ENGINE_SOURCES})
-target_link_libraries(dem_engine PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX)
+target_link_libraries(dem_engine PUBLIC dem_model Eigen3::Eigen OpenMP::OpenMP_CXX)
 # The engine never reads errno after sqrt; without this GCC guards every square root in the
 # contact kernel with a NaN check and a library call (measured 2-3 % of a collapse step).
 # -Wno-psabi: the lane packs are passed by value between inline functions only; GCC's note
@@ -35,6 +35,7 @@ target_link_libraries(dem_analysis PUBLIC dem_engine dem_stats)
 # The flume's parameters and presets: a table of named numbers with no engine dependency, so
 # demd validates overrides with the same ranges as the worker.
 add_library(dem_params STATIC ${CMAKE_CURRENT_SOURCE_DIR}/scenario/flume_params.cc)
+target_link_libraries(dem_params PUBLIC dem_model)
 
 # The paper's flume: presets, cases, the case runner and its result files.
 file(GLOB DEM_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cc)

@@ -56,5 +56,34 @@ TEST(ConvertTest, StoredRowsLoseUnknownFieldsOnTheWayOut) {
   EXPECT_LT(ToProto(s).ByteSizeLong(), 200u);
 }
 
+// The one conversion at the RPC edge: each code of the shared Status becomes the gRPC code of
+// the same name, the message unchanged (I/O errors are INTERNAL: the client cannot act on
+// them).
+TEST(ConvertTest, EveryStatusCodeHasItsGrpcCode) {
+  const std::pair<Status, grpc::StatusCode> cases[] = {
+      {Status::Ok(), grpc::StatusCode::OK},
+      {Status::InvalidArgument("m"), grpc::StatusCode::INVALID_ARGUMENT},
+      {Status::NotFound("m"), grpc::StatusCode::NOT_FOUND},
+      {Status::IoError("m"), grpc::StatusCode::INTERNAL},
+      {Status::FailedPrecondition("m"), grpc::StatusCode::FAILED_PRECONDITION},
+      {Status::Internal("m"), grpc::StatusCode::INTERNAL},
+      {Status::Cancelled("m"), grpc::StatusCode::CANCELLED},
+      {Status::Unauthenticated("m"), grpc::StatusCode::UNAUTHENTICATED},
+      {Status::PermissionDenied("m"), grpc::StatusCode::PERMISSION_DENIED},
+      {Status::Unavailable("m"), grpc::StatusCode::UNAVAILABLE},
+      {Status::DataLoss("m"), grpc::StatusCode::DATA_LOSS},
+      {Status::ResourceExhausted("m"), grpc::StatusCode::RESOURCE_EXHAUSTED},
+      {Status::Aborted("m"), grpc::StatusCode::ABORTED},
+  };
+  for (const auto& [st, code] : cases) {
+    const grpc::Status g = ToGrpcStatus(st);
+    EXPECT_EQ(g.error_code(), code) << st.ToString();
+    if (!st.ok()) {
+      EXPECT_EQ(g.error_message(), "m");
+      EXPECT_NE(st.ToString().find(": m"), std::string::npos);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace dem::server

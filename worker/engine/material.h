@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem {
 

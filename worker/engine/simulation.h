@@ -25,7 +25,7 @@
 #include "worker/engine/clump.h"
 #include "worker/engine/material.h"
 #include "worker/engine/snapshot.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/wall.h"
 
 namespace dem {

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "worker/engine/snapshot.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/vec3.h"
 #include "worker/engine/wall.h"
 

@@ -8,7 +8,7 @@
 
 #include <string>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/wall.h"
 
 namespace dem {

@@ -13,7 +13,7 @@
 
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/vec3.h"
 #include "worker/engine/wall.h"
 

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/vec3.h"
 
 namespace dem {

@@ -21,7 +21,7 @@
 
 #include "worker/analysis/deposit.h"
 #include "worker/analysis/time_series.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scenario/case_spec.h"
 #include "worker/scene/runner.h"
 

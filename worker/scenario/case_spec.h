@@ -14,7 +14,7 @@
 #include <utility>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scenario/flume_params.h"
 
 namespace dem::scenario {

@@ -23,7 +23,7 @@
 
 #include "worker/engine/clump.h"
 #include "worker/engine/snapshot.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scenario/case_spec.h"
 #include "worker/scenario/flume_params.h"
 #include "worker/scene/scene.h"

@@ -10,8 +10,8 @@
 #include <string_view>
 #include <vector>
 
-#include "worker/engine/limits.h"
-#include "worker/engine/status.h"
+#include "model/limits.h"
+#include "model/status.h"
 
 namespace dem::scenario {
 

@@ -8,7 +8,7 @@
 
 #include "worker/analysis/deposit.h"
 #include "worker/engine/simulation.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scenario/case_runner.h"
 #include "worker/scenario/flume.h"
 #include "worker/scene/runner.h"

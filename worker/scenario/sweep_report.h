@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "worker/analysis/sweep_stats.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem::scenario {
 

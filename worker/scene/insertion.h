@@ -22,7 +22,7 @@
 
 #include "worker/engine/clump.h"
 #include "worker/engine/simulation.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/wall.h"
 
 namespace dem::scene {

@@ -16,7 +16,7 @@
 #include <string_view>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scene/json.h"
 
 namespace dem::scene {

@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem::scene {
 

@@ -11,7 +11,7 @@
 
 #include "worker/engine/simulation.h"
 #include "worker/engine/snapshot_writer.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scene/scene.h"
 
 namespace dem::scene {

@@ -22,7 +22,7 @@
 #include <string>
 #include <vector>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
 

@@ -17,7 +17,7 @@
 #include "worker/engine/clump.h"
 #include "worker/engine/material.h"
 #include "worker/engine/simulation.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/engine/wall.h"
 
 namespace dem::scene {

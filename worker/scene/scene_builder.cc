@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "worker/engine/engine.h"
-#include "worker/engine/limits.h"
+#include "model/limits.h"
 #include "worker/engine/stl_reader.h"
 #include "worker/scene/json_reader.h"
 

@@ -12,7 +12,7 @@
 #include <vector>
 
 #include "worker/engine/simulation.h"
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scene/insertion.h"
 #include "worker/scene/scene.h"
 

@@ -5,7 +5,7 @@
 #include <string>
 #include <string_view>
 
-#include "worker/engine/status.h"
+#include "model/status.h"
 #include "worker/scene/json_reader.h"
 #include "worker/scene/scene.h"
 

@@ -1,7 +1,7 @@
 // What no worker runs, whatever asks for it (a flume case at demd, a scene file, a case file):
 // checked before anything is allocated, the estimate and the limit in the refusal.
-#ifndef DEMSVC_WORKER_ENGINE_LIMITS_H_
-#define DEMSVC_WORKER_ENGINE_LIMITS_H_
+#ifndef DEMSVC_MODEL_LIMITS_H_
+#define DEMSVC_MODEL_LIMITS_H_
 
 namespace dem {
 
@@ -15,4 +15,4 @@ inline constexpr double kMaxSphereSteps = 1e13;
 
 }  // namespace dem
 
-#endif  // DEMSVC_WORKER_ENGINE_LIMITS_H_
+#endif  // DEMSVC_MODEL_LIMITS_H_

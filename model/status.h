@@ -1,7 +1,9 @@
-// Status and Result<T>: the engine's error values (no exceptions cross its API).
-// A Status is either OK or carries a code and a one-line message that names what to change.
-#ifndef DEMSVC_WORKER_ENGINE_STATUS_H_
-#define DEMSVC_WORKER_ENGINE_STATUS_H_
+// Status and Result<T>: the error values of the engine and of the service layers above it (no
+// exceptions cross their APIs). A Status is either OK or carries a code and a one-line message
+// that names what to change. demd turns one into a gRPC status at the RPC edge only
+// (server/convert.h, ToGrpcStatus), with the code of the same name.
+#ifndef DEMSVC_MODEL_STATUS_H_
+#define DEMSVC_MODEL_STATUS_H_
 
 #include <optional>
 #include <string>
@@ -19,6 +21,13 @@ class Status {
     kFailedPrecondition,
     kInternal,
     kCancelled,  // stopped on request before it finished (nothing wrong with the input)
+    // The service's:
+    kUnauthenticated,    // no known credentials
+    kPermissionDenied,   // known credentials of the wrong role
+    kUnavailable,        // try again later (shutting down, a peer away)
+    kDataLoss,           // bytes lost or damaged (an upload cut short, a file damaged on disk)
+    kResourceExhausted,  // past a limit of size or count
+    kAborted,            // given up for now; the caller may retry the whole operation
   };
 
   Status() = default;
@@ -31,6 +40,18 @@ class Status {
   }
   static Status Internal(std::string msg) { return {Code::kInternal, std::move(msg)}; }
   static Status Cancelled(std::string msg) { return {Code::kCancelled, std::move(msg)}; }
+  static Status Unauthenticated(std::string msg) {
+    return {Code::kUnauthenticated, std::move(msg)};
+  }
+  static Status PermissionDenied(std::string msg) {
+    return {Code::kPermissionDenied, std::move(msg)};
+  }
+  static Status Unavailable(std::string msg) { return {Code::kUnavailable, std::move(msg)}; }
+  static Status DataLoss(std::string msg) { return {Code::kDataLoss, std::move(msg)}; }
+  static Status ResourceExhausted(std::string msg) {
+    return {Code::kResourceExhausted, std::move(msg)};
+  }
+  static Status Aborted(std::string msg) { return {Code::kAborted, std::move(msg)}; }
 
   bool ok() const { return code_ == Code::kOk; }
   Code code() const { return code_; }
@@ -76,4 +97,4 @@ class Result {
 
 }  // namespace dem
 
-#endif  // DEMSVC_WORKER_ENGINE_STATUS_H_
+#endif  // DEMSVC_MODEL_STATUS_H_

@@ -1,4 +1,4 @@
-#include "worker/engine/status.h"
+#include "model/status.h"
 
 namespace dem {
 
@@ -12,6 +12,12 @@ std::string Status::ToString() const {
     case Code::kFailedPrecondition: name = "failed precondition"; break;
     case Code::kInternal: name = "internal error"; break;
     case Code::kCancelled: name = "cancelled"; break;
+    case Code::kUnauthenticated: name = "unauthenticated"; break;
+    case Code::kPermissionDenied: name = "permission denied"; break;
+    case Code::kUnavailable: name = "unavailable"; break;
+    case Code::kDataLoss: name = "data loss"; break;
+    case Code::kResourceExhausted: name = "resource exhausted"; break;
+    case Code::kAborted: name = "aborted"; break;
   }
   return std::string(name) + ": " + message_;
 }
