@@ -51,7 +51,8 @@ namespace {
 
 // Preset, seed and --set overrides into `spec`; "" or the error.
 std::string ReadCaseFlags(const Args& a, v1::CaseSpec* spec) {
-  spec->set_preset(a.Get("preset", "quick"));
+  // Without --preset the field stays empty and demd applies its default (and stores it).
+  if (a.Has("preset")) spec->set_preset(a.Get("preset"));
   std::string err;
   if (a.Has("seed")) {
     long seed = 0;

@@ -70,7 +70,7 @@ Status CheckSizeOf(const v1::CaseSpec& c, const scenario::FlumeParams& params, d
 }  // namespace
 
 std::string PresetOrDefault(const v1::CaseSpec& c) {
-  return c.preset().empty() ? "quick" : c.preset();
+  return c.preset().empty() ? scenario::kDefaultPreset : c.preset();
 }
 
 Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_coordinates) {

@@ -22,7 +22,7 @@ Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_c
 Status ValidateSweep(const v1::SweepSpec& s, const std::string& path);
 Status ValidateIdempotencyKey(const std::string& key);
 
-// The preset's name with the default applied ("" -> "quick").
+// The preset's name with the default applied ("" -> scenario::kDefaultPreset).
 std::string PresetOrDefault(const v1::CaseSpec& c);
 
 }  // namespace dem::server

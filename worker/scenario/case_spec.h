@@ -23,7 +23,7 @@ struct CaseSpec {
   double slope_deg = 45;
   double stone_pct = 30;
   int replicate = 0;
-  std::string preset = "quick";
+  std::string preset = kDefaultPreset;
   long long seed = -1;  // < 0: derived from the replicate
   std::vector<std::pair<std::string, double>> overrides;
 

@@ -116,6 +116,10 @@ struct Preset {
   FlumeParams params;
 };
 
+// The preset of a case that names none (a case file, a request to demd, demctl without
+// --preset): the one place that says which.
+inline constexpr const char* kDefaultPreset = "quick";
+
 // Presets in order: paper, standard, medium, quick, tiny.
 const std::vector<Preset>& Presets();
 // Their names, comma-separated in that order ("paper, standard, ...").
