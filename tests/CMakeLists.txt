@@ -26,6 +26,12 @@ gtest_discover_tests(flume_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
 
 add_subdirectory(bench)
 
+# The shared model (model/): no engine, no server.
+file(GLOB MODEL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/model/*_test.cc)
+add_executable(model_tests ${MODEL_TEST_SOURCES})
+target_link_libraries(model_tests PRIVATE dem_model GTest::gtest_main)
+gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 # demd's store, validation and tokens (no engine).
 file(GLOB SERVER_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/server/*_test.cc)
 add_executable(server_tests ${SERVER_TEST_SOURCES} ${CMAKE_CURRENT_SOURCE_DIR}/server/fault_env.cc)

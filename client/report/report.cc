@@ -1,5 +1,7 @@
 #include "client/report/report.h"
 
+#include "model/xml.h"
+
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
@@ -63,17 +65,17 @@ std::string SweepReportHtml(const SweepBundle& b) {
   std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
                   "<meta name=\"viewport\" content=\"width=device-width\"><title>";
   const std::string title = "Sweep " + sw.id() + (sw.spec().name().empty() ? "" : ": " + sw.spec().name());
-  h += Escape(title) + "</title><style>" + kStyle + "</style></head><body>";
-  h += "<h1>" + Escape(title) + "</h1>";
+  h += XmlEscape(title) + "</title><style>" + kStyle + "</style></head><body>";
+  h += "<h1>" + XmlEscape(title) + "</h1>";
   h += "<p class=\"note\">" + std::to_string(sw.total()) + " cases (" +
        std::to_string(sw.succeeded()) + " succeeded, " + std::to_string(sw.failed()) +
        " failed, " + std::to_string(sw.cancelled()) + " cancelled); slopes × stone contents × " +
        std::to_string(sw.spec().replicates()) + " replicates, preset " +
-       Escape(sw.spec().base().preset()) + ". From demd at " + Escape(b.server) + ", " +
-       Escape(b.generated_at) + ". Definitions of every quantity: docs/flume.md.</p>";
+       XmlEscape(sw.spec().base().preset()) + ". From demd at " + XmlEscape(b.server) + ", " +
+       XmlEscape(b.generated_at) + ". Definitions of every quantity: docs/flume.md.</p>";
   if (!sw.spec().labels().empty()) {
     h += "<p class=\"note\">labels:";
-    for (const auto& [k, v] : sw.spec().labels()) h += " " + Escape(k) + "=" + Escape(v);
+    for (const auto& [k, v] : sw.spec().labels()) h += " " + XmlEscape(k) + "=" + XmlEscape(v);
     h += "</p>";
   }
 
@@ -111,8 +113,8 @@ std::string SweepReportHtml(const SweepBundle& b) {
        "<th>c1</th><th>c2</th><th>R²</th></tr>";
   for (const v1::QuadraticFit& q : st.quadratic()) {
     if (q.coefficients_size() < 3) continue;
-    h += "<tr><td class=\"l\">" + Escape(q.scalar()) + "</td><td class=\"l\">" +
-         Escape(q.against()) + "</td><td>" + Fmt("%g", q.fixed()) + "</td><td>" +
+    h += "<tr><td class=\"l\">" + XmlEscape(q.scalar()) + "</td><td class=\"l\">" +
+         XmlEscape(q.against()) + "</td><td>" + Fmt("%g", q.fixed()) + "</td><td>" +
          Fmt("%.4g", q.coefficients(0)) + "</td><td>" + Fmt("%.4g", q.coefficients(1)) +
          "</td><td>" + Fmt("%.4g", q.coefficients(2)) + "</td><td>" + Fmt("%.3f", q.r2()) +
          "</td></tr>";
@@ -126,9 +128,9 @@ std::string SweepReportHtml(const SweepBundle& b) {
     std::string means;
     for (int i = 0; i < t.mean_size(); ++i)
       means += (i ? ", " : "") + Fmt("%.3g", t.mean(i)) + Fmt(" (%g)", t.x(i));
-    h += "<tr><td class=\"l\">" + Escape(t.scalar()) + "</td><td class=\"l\">" +
-         Escape(t.against()) + "</td><td class=\"l\">" + means + "</td><td class=\"l\">" +
-         Escape(t.direction()) + "</td></tr>";
+    h += "<tr><td class=\"l\">" + XmlEscape(t.scalar()) + "</td><td class=\"l\">" +
+         XmlEscape(t.against()) + "</td><td class=\"l\">" + means + "</td><td class=\"l\">" +
+         XmlEscape(t.direction()) + "</td></tr>";
   }
   h += "</table>";
 
@@ -146,7 +148,7 @@ std::string SweepReportHtml(const SweepBundle& b) {
   for (const CaseBundle& c : b.cases) {
     const v1::CaseResult& r = c.result;
     if (!r.has_result() || r.case_().spec().replicate() != 0) continue;
-    h += "<h3>" + Escape(r.case_().id()) + Fmt(": θ = %g°", r.case_().spec().slope_deg()) +
+    h += "<h3>" + XmlEscape(r.case_().id()) + Fmt(": θ = %g°", r.case_().spec().slope_deg()) +
          Fmt(", σ = %g %%", r.case_().spec().stone_pct()) + "</h3><div class=\"grid3\">";
     h += "<div>" + MassFigure(r) + "</div><div>" + BandsFigure(r) + "</div><div>" +
          EnergyFigure(r) + "</div><div>" + ContactForceFigure(r) + "</div>";
@@ -168,21 +170,21 @@ std::string SweepReportHtml(const SweepBundle& b) {
     const v1::CaseResult& r = c.result;
     const v1::CaseSpec& s = r.case_().spec();
     versions.insert(r.result().engine_version());
-    h += "<tr><td class=\"l\">" + Escape(r.case_().id()) + "</td><td>" + Fmt("%g", s.slope_deg()) +
+    h += "<tr><td class=\"l\">" + XmlEscape(r.case_().id()) + "</td><td>" + Fmt("%g", s.slope_deg()) +
          "</td><td>" + Fmt("%g", s.stone_pct()) + "</td><td>" + std::to_string(s.replicate()) +
-         "</td><td class=\"l\">" + Escape(s.preset()) + "</td><td>" +
+         "</td><td class=\"l\">" + XmlEscape(s.preset()) + "</td><td>" +
          (r.has_result() ? std::to_string(r.result().packing_seed()) : "–") +
-         "</td><td class=\"l\">" + Escape(r.case_().error().empty() ? "" : r.case_().error()) +
+         "</td><td class=\"l\">" + XmlEscape(r.case_().error().empty() ? "" : r.case_().error()) +
          (r.has_result() ? "succeeded" : "") + "</td><td class=\"l\">" +
-         Escape(r.result().engine_version()) + "</td><td class=\"l\"><code>" +
-         Escape(Json(s)) + "</code></td></tr>";
+         XmlEscape(r.result().engine_version()) + "</td><td class=\"l\"><code>" +
+         XmlEscape(Json(s)) + "</code></td></tr>";
   }
   h += "</table>";
   if (!b.cases.empty() && b.cases.front().result.has_result()) {
-    h += "<p class=\"note\">Effective parameters of " + Escape(b.cases.front().result.case_().id()) +
+    h += "<p class=\"note\">Effective parameters of " + XmlEscape(b.cases.front().result.case_().id()) +
          " (preset with overrides; every case lists its own in result.json):</p><pre>";
     for (const auto& [k, v] : b.cases.front().result.result().params())
-      h += Escape(k) + " = " + Fmt("%g", v) + "\n";
+      h += XmlEscape(k) + " = " + Fmt("%g", v) + "\n";
     h += "</pre>";
   }
   h += "<p class=\"note\">Offline: <code>dem-worker run CASE.json --out DIR</code> with the "

@@ -1,5 +1,7 @@
 #include "client/report/svg_chart.h"
 
+#include "model/xml.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -82,20 +84,6 @@ std::string Fmt(const char* format, double v) {
   return buf;
 }
 
-std::string Escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
-
 std::string SvgChart::Render(int width, int height) const {
   // Data ranges.
   double xlo = x_lo_, xhi = x_hi_, ylo = y_lo_, yhi = y_hi_;
@@ -134,9 +122,9 @@ std::string SvgChart::Render(int width, int height) const {
   std::string o = "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"chart\" viewBox=\"0 0 " +
                   std::to_string(width) + " " + std::to_string(height) +
                   "\" font-family=\"sans-serif\" font-size=\"12\" role=\"img\"><title>" +
-                  Escape(title_) + "</title>";
+                  XmlEscape(title_) + "</title>";
   o += "<text x=\"" + Num(width / 2.0) + "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" "
-       "font-weight=\"bold\">" + Escape(title_) + "</text>";
+       "font-weight=\"bold\">" + XmlEscape(title_) + "</text>";
   // Grid and ticks.
   for (double t : Ticks(xlo, xhi, 6)) {
     o += "<line x1=\"" + Num(X(t)) + "\" y1=\"" + Num(top) + "\" x2=\"" + Num(X(t)) + "\" y2=\"" +
@@ -153,9 +141,9 @@ std::string SvgChart::Render(int width, int height) const {
   o += "<rect x=\"" + Num(left) + "\" y=\"" + Num(top) + "\" width=\"" + Num(pw) +
        "\" height=\"" + Num(ph) + "\" fill=\"none\" stroke=\"#333\"/>";
   o += "<text x=\"" + Num(left + pw / 2) + "\" y=\"" + Num(top + ph + 36) +
-       "\" text-anchor=\"middle\">" + Escape(x_label_) + "</text>";
+       "\" text-anchor=\"middle\">" + XmlEscape(x_label_) + "</text>";
   o += "<text transform=\"translate(16," + Num(top + ph / 2) +
-       ") rotate(-90)\" text-anchor=\"middle\">" + Escape(y_label_) + "</text>";
+       ") rotate(-90)\" text-anchor=\"middle\">" + XmlEscape(y_label_) + "</text>";
   o += "<svg x=\"" + Num(left) + "\" y=\"" + Num(top) + "\" width=\"" + Num(pw) + "\" height=\"" +
        Num(ph) + "\" viewBox=\"" + Num(left) + " " + Num(top) + " " + Num(pw) + " " + Num(ph) +
        "\" overflow=\"hidden\">";
@@ -201,12 +189,12 @@ std::string SvgChart::Render(int width, int height) const {
       o += "<line x1=\"" + Num(X(r.at)) + "\" y1=\"" + Num(top) + "\" x2=\"" + Num(X(r.at)) +
            "\" y2=\"" + Num(top + ph) + "\" stroke=\"#555\" stroke-dasharray=\"4,3\"/>";
       o += "<text x=\"" + Num(X(r.at) + 4) + "\" y=\"" + Num(top + 14) + "\">" +
-           Escape(r.label) + "</text>";
+           XmlEscape(r.label) + "</text>";
     } else {
       o += "<line x1=\"" + Num(left) + "\" y1=\"" + Num(Y(r.at)) + "\" x2=\"" + Num(left + pw) +
            "\" y2=\"" + Num(Y(r.at)) + "\" stroke=\"#555\" stroke-dasharray=\"4,3\"/>";
       o += "<text x=\"" + Num(left + 4) + "\" y=\"" + Num(Y(r.at) - 4) + "\">" +
-           Escape(r.label) + "</text>";
+           XmlEscape(r.label) + "</text>";
     }
   }
   o += "</svg>";
@@ -220,7 +208,7 @@ std::string SvgChart::Render(int width, int height) const {
          "\" y2=\"" + Num(ly - 4) + "\" stroke=\"" + st.colour +
          "\" stroke-width=\"2\" stroke-dasharray=\"" + st.dash + "\"/>";
     o += Marker(st.marker, lx + 11, ly - 4, st.colour);
-    o += "<text x=\"" + Num(lx + 27) + "\" y=\"" + Num(ly) + "\">" + Escape(label) + "</text>";
+    o += "<text x=\"" + Num(lx + 27) + "\" y=\"" + Num(ly) + "\">" + XmlEscape(label) + "</text>";
     lx += w;
   }
   o += "</svg>";

@@ -60,8 +60,6 @@ class SvgChart {
 
 // One number through a printf format ("%.3f"), as a string.
 std::string Fmt(const char* format, double v);
-// Escapes &, <, >, " for SVG and HTML text.
-std::string Escape(const std::string& s);
 
 }  // namespace dem::report
 

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <unordered_map>
 
+#include "model/xml.h"
+
 namespace dem {
 namespace {
 
@@ -96,23 +98,6 @@ class AtomicFile {
   std::string buffer_;
   int write_errno_ = 0;
 };
-
-// Text safe inside a double-quoted XML attribute.
-std::string XmlEscape(std::string_view s) {
-  std::string out;
-  out.reserve(s.size());
-  for (char c : s) {
-    switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&apos;"; break;
-      default: out += c;
-    }
-  }
-  return out;
-}
 
 constexpr int kValuesPerLine = 6;
 
