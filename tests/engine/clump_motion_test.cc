@@ -4,6 +4,7 @@
 // and friction tests (a torque-free clump keeps its angular momentum and energy).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -62,11 +63,21 @@ std::vector<SimdLevel> Levels() {
 const ClumpStep kStep{1e-5, 1e-5, 0.5e-5, {0.0, 0.0, -9.81}};
 
 // w_max 100 rad/s: |phi / 2| = |w| dt / 2 up to 1e-3 (the short series); 2e3: up to 0.02
-// (both series, mixed within a group); 3e4: up to 0.3 (some groups need sin and cos).
+// (both series, mixed within a group); 3e4: as 2e3 but clumps 2 and 20 spin at 3e4 rad/s
+// about each body axis (|w| dt / 2 = 0.26: they need sin and cos, so the groups holding them
+// are refused at every width and the others taken; at 3e4 for all clumps every group of 8
+// held one).
 TEST(ClumpMotionTest, EveryWidthGivesMoveClumpsBits) {
   for (double w_max : {100.0, 2e3, 3e4}) {
     const int n = 37;  // not a multiple of any width: the tail goes one at a time
-    const ClumpArrays start = RandomClumps(n, w_max, 7);
+    ClumpArrays start = RandomClumps(n, std::min(w_max, 2e3), 7);
+    if (w_max > 1e4) {
+      for (int k : {2, 20}) {
+        const Vec3 in = start.inertia[k];
+        start.ang_mom[k] = Rotate(start.q[k].toRotationMatrix(),
+                                  Vec3{in.x * w_max, -in.y * w_max, in.z * w_max});
+      }
+    }
     ClumpArrays ref = start;
     std::vector<Eigen::Matrix3d> ref_rot(n);
     for (int k = 0; k < n; ++k) MoveClump(ref, k, kStep, &ref_rot[k]);
