@@ -13,10 +13,15 @@ const std::vector<std::string> kConnectionFlags = {"server", "token", "tls-ca"};
 
 Args::Args(const std::vector<std::string>& argv, const std::vector<std::string>& booleans)
     : booleans_(booleans) {
+  bool flags_end = false;  // after "--" every argument is a positional, as POSIX has it
   for (size_t i = 0; i < argv.size(); ++i) {
     const std::string& a = argv[i];
-    if (a.rfind("--", 0) != 0 || a == "--") {
-      if (a != "--") positional_.push_back(a);
+    if (flags_end || a.rfind("--", 0) != 0) {
+      positional_.push_back(a);
+      continue;
+    }
+    if (a == "--") {
+      flags_end = true;
       continue;
     }
     std::string name = a.substr(2), value;

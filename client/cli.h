@@ -26,7 +26,8 @@ enum Exit {
   kError = 7,          // anything else
 };
 
-// Flags of one command: "--name value", "--name=value", boolean "--name", and positionals.
+// Flags of one command: "--name value", "--name=value", boolean "--name", and positionals
+// (everything after "--" is a positional).
 class Args {
  public:
   // `booleans`: flags that take no value.

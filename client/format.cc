@@ -6,6 +6,7 @@
 #include <cstdio>
 
 #include "client/report/svg_chart.h"
+#include "model/result_scalars.h"
 
 namespace dem::cli {
 
@@ -87,52 +88,38 @@ std::string SweepLine(const v1::Sweep& s) {
 }
 
 std::vector<std::string> ScalarColumns() {
-  std::vector<std::string> cols;
-  const google::protobuf::Descriptor* d = v1::DepositResult::descriptor();
-  for (int i = 0; i < d->field_count(); ++i) {
-    const google::protobuf::FieldDescriptor* f = d->field(i);
-    if (!f->is_repeated() && (f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE ||
-                              f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_STRING) &&
-        f->name() != "engine_version")
-      cols.push_back(f->name());
-  }
+  std::vector<std::string> cols = {"stop_reason", "settle_reason"};
+  for (const ResultScalar& s : ResultScalars()) cols.push_back(s.name);
   return cols;
 }
 
+double ScalarOf(const v1::DepositResult& r, const std::string& name) {
+  if (auto it = r.scalars().find(name); it != r.scalars().end()) return it->second;
+  // A result stored before its scalar had a map entry: the message's own field, if any.
+  const google::protobuf::FieldDescriptor* f = r.GetDescriptor()->FindFieldByName(name);
+  if (f != nullptr && !f->is_repeated() &&
+      f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
+    return r.GetReflection()->GetDouble(r, f);
+  return std::nan("");
+}
+
 std::string ScalarValue(const v1::DepositResult& r, const std::string& column) {
-  const google::protobuf::FieldDescriptor* f = r.GetDescriptor()->FindFieldByName(column);
-  if (f == nullptr) return "";
-  if (f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_STRING)
-    return r.GetReflection()->GetString(r, f);
-  const double v = r.GetReflection()->GetDouble(r, f);
-  return std::isfinite(v) ? Fmt("%.6g", v) : "";
+  if (column == "stop_reason") return r.stop_reason();
+  if (column == "settle_reason") return r.settle_reason();
+  const double v = ScalarOf(r, column);
+  return std::isfinite(v) ? Fmt("%.10g", v) : "";
 }
 
 std::string DepositTable(const v1::DepositResult& r) {
-  struct Row {
-    const char* label;
-    double v;
-    const char* unit;
-  };
-  const Row rows[] = {
-      {"runout (toe line to the deposit's front)", r.runout_m(), "m"},
-      {"width", r.width_m(), "m"},
-      {"maximum thickness", r.max_thickness_m(), "m"},
-      {"plan area", r.area_m2(), "m^2"},
-      {"static accumulation angle, +x flank", r.angle_pos_x_deg(), "deg"},
-      {"static accumulation angle, -x flank", r.angle_neg_x_deg(), "deg"},
-      {"critical distance L_c", r.critical_distance_m(), "m"},
-      {"mass deposited on the base plate", r.deposited_mass_kg(), "kg"},
-      {"mass lost off the plate (removed)", r.mass_lost_fine_kg() + r.mass_lost_coarse_kg(), "kg"},
-      {"coarse/fine divergence time", r.divergence_time_s(), "s"},
-  };
   std::string out;
-  for (const Row& row : rows) {
+  for (const ResultScalar& s : ResultScalars()) {
+    if (!s.summary) continue;
+    const double v = ScalarOf(r, s.name);
     char buf[160];
-    if (std::isfinite(row.v)) {
-      std::snprintf(buf, sizeof buf, "  %-42s %10.4g %s\n", row.label, row.v, row.unit);
+    if (std::isfinite(v)) {
+      std::snprintf(buf, sizeof buf, "  %-42s %10.4g %s\n", s.label, v, s.unit);
     } else {
-      std::snprintf(buf, sizeof buf, "  %-42s %10s\n", row.label, "-");
+      std::snprintf(buf, sizeof buf, "  %-42s %10s\n", s.label, "-");
     }
     out += buf;
   }

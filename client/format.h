@@ -22,10 +22,14 @@ std::string SweepLine(const v1::Sweep& s);
 // "[#######-------]  45 % settling, ETA <= 1 min 20 s"
 std::string ProgressBar(const v1::Progress& p, int width);
 std::string HumanDuration(double s);
-// Every number of the deposit, one per line, with units, as a table.
+// The headline scalars of the deposit (the table's `summary` rows), one per line with units.
 std::string DepositTable(const v1::DepositResult& r);
-// The DepositResult's scalar fields (the columns of --csv), in field order.
+// The result's columns of --csv: stop_reason, settle_reason, then every scalar of the result
+// table (model/result_scalars.h) in its order.
 std::vector<std::string> ScalarColumns();
+// A scalar by name: the scalars map, else the message's own field of that name; NaN if neither.
+double ScalarOf(const v1::DepositResult& r, const std::string& name);
+// A column's text: the reason strings, or the scalar to 10 significant digits ("" if NaN).
 std::string ScalarValue(const v1::DepositResult& r, const std::string& column);
 // snake_case JSON, every field present.
 std::string ToJson(const google::protobuf::Message& m);

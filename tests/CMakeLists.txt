@@ -40,6 +40,20 @@ target_link_libraries(server_tests PRIVATE dem_server GTest::gtest_main)
 target_compile_options(server_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
+# The worker's service layer (worker/serve): the API's result message from a case's result.
+file(GLOB SERVE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*_test.cc)
+add_executable(serve_tests ${SERVE_TEST_SOURCES})
+target_link_libraries(serve_tests PRIVATE dem_serve GTest::gtest_main)
+target_compile_options(serve_tests PRIVATE -Wno-restrict)
+gtest_discover_tests(serve_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
+# demctl's formatting and flags (client/, without a server).
+file(GLOB CLIENT_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/client/*_test.cc)
+add_executable(client_tests ${CLIENT_TEST_SOURCES})
+target_link_libraries(client_tests PRIVATE dem_cli GTest::gtest_main)
+target_compile_options(client_tests PRIVATE -Wno-restrict)
+gtest_discover_tests(client_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
+
 # The service with real processes on loopback, and the API from Python (Debian's
 # python3-grpcio, hence /usr/bin/python3). One ctest entry per test class.
 set(DEM_SERVICE_PY /usr/bin/python3)

@@ -2,6 +2,8 @@
 
 Run one: DEMSVC_BUILD=build python3 tests/service/service_test.py SweepTest
 """
+import csv as csvmod
+import io
 import json
 import os
 import signal
@@ -96,6 +98,33 @@ class SweepTest(ServiceCase):
         self.assertEqual(csv.returncode, 0, csv.stderr)
         self.assertEqual(len(csv.stdout.strip().splitlines()), 5)
         self.assertIn("runout_m", csv.stdout.splitlines()[0])
+
+        # result.json, `results --json` and `results --csv` carry the same scalars with the
+        # same values (issue 19: the CSV had 8 of result.json's scalars).
+        with open(os.path.join(fetched, "result.json")) as g:
+            rj = json.load(g)
+        file_scalars = {k: v for k, v in rj.items()
+                        if v is None or isinstance(v, (int, float)) and not isinstance(v, bool)}
+        self.assertGreaterEqual(len(file_scalars), 27)
+        first = res["cases"][0]
+        api_scalars = first["result"]["scalars"]
+        rows = list(csvmod.DictReader(io.StringIO(csv.stdout)))
+        row = next(r for r in rows if r["id"] == first["case"]["id"])
+        csv_scalars = {k: v for k, v in row.items()
+                       if k not in ("id", "slope_deg", "stone_pct", "replicate", "preset", "state",
+                                    "stop_reason", "settle_reason")}
+        self.assertEqual(set(file_scalars), set(api_scalars))
+        self.assertEqual(set(file_scalars), set(csv_scalars))
+        for k, v in file_scalars.items():
+            if v is None:  # NaN: null in result.json, "NaN" in the JSON, empty in the CSV
+                self.assertEqual(api_scalars[k], "NaN", k)
+                self.assertEqual(csv_scalars[k], "", k)
+                continue
+            tol = 1e-9 * abs(v) + 1e-300
+            self.assertAlmostEqual(float(api_scalars[k]), v, delta=tol, msg=k)
+            self.assertAlmostEqual(float(csv_scalars[k]), v, delta=tol, msg=k)
+        self.assertEqual(row["stop_reason"], rj["stop_reason"])
+        self.assertEqual(row["settle_reason"], rj["settle_reason"])
 
 
 class WorkerCrashTest(ServiceCase):

@@ -91,8 +91,10 @@ void WriteFlank(JsonWriter& j, const char* key, const analysis::FlankFit& f) {
 
 const char* EngineVersion() { return DEMSVC_VERSION; }
 
-std::map<std::string, double> ResultScalars(const CaseResult& r, const FlumeScene& fs,
-                                            const scene::RunSummary& s) {
+std::map<std::string, double> CaseScalars(const CaseFiles& f) {
+  const CaseResult& r = *f.result;
+  const FlumeScene& fs = *f.flume;
+  const scene::RunSummary& s = *f.summary;
   const analysis::DepositResult& d = r.deposit;
   std::map<std::string, double> m;
   m["runout_m"] = d.runout;
@@ -102,6 +104,7 @@ std::map<std::string, double> ResultScalars(const CaseResult& r, const FlumeScen
   m["angle_pos_x_deg"] = d.pos_x.angle_deg;
   m["angle_neg_x_deg"] = d.neg_x.angle_deg;
   m["angle_mean_deg"] = 0.5 * (d.pos_x.angle_deg + d.neg_x.angle_deg);
+  m["crest_x_m"] = d.crest_x;
   m["critical_distance_m"] = d.critical_distance;
   m["deposited_mass_kg"] = d.deposited_mass;
   m["deposited_mass_fine_kg"] = d.deposited_mass_fine;
@@ -109,6 +112,7 @@ std::map<std::string, double> ResultScalars(const CaseResult& r, const FlumeScen
   m["main_deposit_mass_kg"] = d.main_mass;
   m["stray_bodies"] = d.stray_bodies;
   m["divergence_time_s"] = r.divergence_time;
+  m["divergence_threshold_kg"] = f.divergence_threshold;
   m["total_mass_kg"] = fs.fine_mass + fs.coarse_mass;
   m["fine_bodies"] = static_cast<double>(fs.fine_bodies);
   m["coarse_bodies"] = static_cast<double>(fs.coarse_bodies);
@@ -151,7 +155,7 @@ std::string OutlineGeoJson(const std::vector<analysis::Point2>& outline,
 
 Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   CaseResult& r = *f.result;
-  r.scalars = ResultScalars(r, *f.flume, *f.summary);
+  r.scalars = CaseScalars(f);
   const analysis::DepositResult& d = r.deposit;
 
   JsonWriter j;
@@ -170,8 +174,6 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   for (const auto& [k, v] : r.scalars) j.Field(k, v);
   WriteFlank(j, "angle_fit_pos_x", d.pos_x);
   WriteFlank(j, "angle_fit_neg_x", d.neg_x);
-  j.Field("crest_x_m", d.crest_x);
-  j.Field("divergence_threshold_kg", f.divergence_threshold);
   j.Key("bands").BeginArray();
   for (const analysis::Band& b : d.bands) {
     j.BeginObject().Field("from_m", b.from).Field("to_m", b.to);

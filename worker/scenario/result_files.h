@@ -27,9 +27,10 @@ struct CaseFiles {
   double divergence_threshold = 0.5;  // kg
 };
 
-// The scalars of result.json, by name.
-std::map<std::string, double> ResultScalars(const CaseResult& r, const FlumeScene& fs,
-                                            const scene::RunSummary& s);
+// The result's scalars by name: one value for every row of dem::ResultScalars()
+// (model/result_scalars.h), no other. Reads the result, the flume, the summary and the
+// divergence threshold of `f`.
+std::map<std::string, double> CaseScalars(const CaseFiles& f);
 
 // GeoJSON FeatureCollection with the outline as one Polygon (metres, x lateral, y along the
 // flow, from the toe line's centre; the ring closed as RFC 7946 requires).

@@ -1,5 +1,8 @@
 #include "worker/serve/result_proto.h"
 
+#include <cmath>
+
+#include "model/result_scalars.h"
 #include "worker/scenario/result_files.h"
 
 namespace dem::serve {
@@ -39,22 +42,20 @@ v1::DepositResult ToProto(const scenario::CaseSpec& spec, const scenario::CaseRe
   v1::DepositResult p;
   p.set_stop_reason(r.stop_reason);
   p.set_settle_reason(r.settle_reason);
-  auto get = [&](const char* k) {
-    auto it = r.scalars.find(k);
-    return it == r.scalars.end() ? std::nan("") : it->second;
-  };
-  p.set_runout_m(get("runout_m"));
-  p.set_width_m(get("width_m"));
-  p.set_max_thickness_m(get("max_thickness_m"));
-  p.set_area_m2(get("area_m2"));
-  p.set_angle_pos_x_deg(get("angle_pos_x_deg"));
-  p.set_angle_neg_x_deg(get("angle_neg_x_deg"));
-  p.set_critical_distance_m(get("critical_distance_m"));
-  p.set_deposited_mass_kg(get("deposited_mass_kg"));
-  p.set_divergence_time_s(get("divergence_time_s"));
-  p.set_mass_lost_fine_kg(get("mass_lost_fine_kg"));
-  p.set_mass_lost_coarse_kg(get("mass_lost_coarse_kg"));
-  for (const auto& [k, v] : r.scalars) (*p.mutable_scalars())[k] = v;
+  // The scalars by the one table (model/result_scalars.h): each into the map, and into the
+  // message's own field of that name where there is one (runout_m, ... kept for the API's
+  // users since v1).
+  const google::protobuf::Descriptor* desc = p.GetDescriptor();
+  const google::protobuf::Reflection* refl = p.GetReflection();
+  for (const ResultScalar& s : ResultScalars()) {
+    auto it = r.scalars.find(s.name);
+    const double v = it == r.scalars.end() ? std::nan("") : it->second;
+    (*p.mutable_scalars())[s.name] = v;
+    const google::protobuf::FieldDescriptor* f = desc->FindFieldByName(s.name);
+    if (f != nullptr && !f->is_repeated() &&
+        f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
+      refl->SetDouble(&p, f, v);
+  }
   for (const analysis::Band& b : r.deposit.bands) {
     v1::Band* pb = p.add_bands();
     pb->set_from_m(b.from);
