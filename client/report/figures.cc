@@ -6,6 +6,7 @@
 #include <set>
 #include <sstream>
 
+#include "client/report/paper.h"
 #include "client/report/svg_chart.h"
 
 namespace dem::report {
@@ -168,6 +169,45 @@ std::string ForcePdfFigure(const std::string& csv, const std::string& pair,
   return ch.Render();
 }
 
+double PaperValue(const std::string& scalar, double slope_deg, double stone_pct) {
+  const PaperAngle* a = FindPaperAngle(slope_deg, stone_pct);
+  if (a == nullptr) return std::nan("");
+  if (scalar == "angle_pos_x_deg") return a->pos_x_deg;
+  if (scalar == "angle_neg_x_deg") return a->neg_x_deg;
+  if (scalar == "angle_mean_deg") return a->mean_deg();
+  return std::nan("");
+}
+
+namespace {
+
+// The replicates' spread of a group's scalar: its sample standard deviation (none for one).
+double Spread(const v1::GroupStats& g, const std::string& scalar) {
+  auto it = g.std().find(scalar);
+  return g.replicates() > 1 && it != g.std().end() ? it->second : std::nan("");
+}
+
+// The paper's values of `scalar` along one line of the grid (`fixed` the other variable's
+// value), as hollow markers in `style`; an empty series when the paper gives none.
+Series PaperSeries(const std::string& scalar, double fixed, bool against_stone, int style) {
+  Series p;
+  p.line = false;
+  p.open = true;
+  p.style = style;
+  for (const PaperAngle& a : PaperTable2()) {
+    if ((against_stone ? a.slope_deg : a.stone_pct) != fixed) continue;
+    const double v = PaperValue(scalar, a.slope_deg, a.stone_pct);
+    if (!std::isfinite(v)) continue;
+    p.x.push_back(against_stone ? a.stone_pct : a.slope_deg);
+    p.y.push_back(v);
+  }
+  if (!p.x.empty())
+    p.label = (against_stone ? Fmt("paper θ = %g°", fixed) : Fmt("paper σ = %g %%", fixed)) +
+              " (Table 2)";
+  return p;
+}
+
+}  // namespace
+
 std::string ScalarFigure(const v1::SweepStats& st, const std::string& scalar,
                          const std::string& label, bool against_stone) {
   SvgChart ch(label + (against_stone ? " against stone content" : " against slope"),
@@ -180,8 +220,15 @@ std::string ScalarFigure(const v1::SweepStats& st, const std::string& scalar,
     s.x.push_back(against_stone ? g.stone_pct() : g.slope_deg());
     auto it = g.mean().find(scalar);
     s.y.push_back(it == g.mean().end() ? std::nan("") : it->second);
+    s.err.push_back(Spread(g, scalar));
   }
-  for (auto& [k, s] : by_other) ch.Add(s);
+  int style = 0;
+  for (auto& [other, s] : by_other) {
+    s.style = style;
+    ch.Add(s);
+    if (Series p = PaperSeries(scalar, other, against_stone, style); !p.x.empty()) ch.Add(p);
+    ++style;
+  }
   return ch.Render();
 }
 
@@ -195,6 +242,7 @@ std::string AngleFitFigure(const v1::SweepStats& st) {
     s.x.push_back(g.stone_pct());
     auto it = g.mean().find("angle_mean_deg");
     s.y.push_back(it == g.mean().end() ? std::nan("") : it->second);
+    s.err.push_back(Spread(g, "angle_mean_deg"));
   }
   int k = 0;
   for (auto& [slope, s] : points) {
@@ -218,6 +266,7 @@ std::string AngleFitFigure(const v1::SweepStats& st) {
       ch.Add(fit);
     }
     ch.Add(s);
+    if (Series p = PaperSeries("angle_mean_deg", slope, true, k); !p.x.empty()) ch.Add(p);
     ++k;
   }
   return ch.Render();

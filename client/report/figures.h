@@ -25,11 +25,17 @@ std::string OutlineFigure(const std::vector<const v1::CaseResult*>& cases, const
 // the file has no contacts of that type.
 std::string ForcePdfFigure(const std::string& force_pdf_csv, const std::string& pair,
                            const std::string& title);
-// A scalar's group means against stone content (one series per slope) or against slope.
+// A scalar's group means against stone content (one series per slope) or against slope, each
+// point with an error bar of the replicates' standard deviation (none for one replicate), and
+// the paper's values beside them as hollow markers where it gives any (PaperValue).
 std::string ScalarFigure(const v1::SweepStats& st, const std::string& scalar,
                          const std::string& label, bool against_stone);
-// The static accumulation angle against stone content per slope with the fitted quadratics.
+// The static accumulation angle against stone content per slope with the fitted quadratics,
+// error bars as above and the paper's Table 2 (mean of its two flanks) as hollow markers.
 std::string AngleFitFigure(const v1::SweepStats& st);
+// The paper's value of a scalar at (slope, stone content): Table 2's angles
+// (angle_pos_x_deg, angle_neg_x_deg, angle_mean_deg as the mean of the flanks); NaN otherwise.
+double PaperValue(const std::string& scalar, double slope_deg, double stone_pct);
 
 }  // namespace dem::report
 

@@ -84,7 +84,8 @@ std::string SweepReportHtml(const SweepBundle& b) {
   h += "<h2>Deposit characteristics (replicate mean ± standard deviation)</h2><table><tr>"
        "<th>slope θ (°)</th><th>stone σ (%)</th><th>n</th><th>runout (m)</th><th>width (m)</th>"
        "<th>max. thickness (m)</th><th>area (m²)</th><th>γ +x (°)</th><th>γ −x (°)</th>"
-       "<th>L_c (m)</th><th>mass on plate (kg)</th><th>divergence (s)</th></tr>";
+       "<th>L_c (m)</th><th>mass on plate (kg)</th><th>divergence (s)</th>"
+       "<th>paper γ +x / −x (°)</th></tr>";
   for (const v1::GroupStats& g : st.groups()) {
     h += "<tr><td>" + Fmt("%g", g.slope_deg()) + "</td><td>" + Fmt("%g", g.stone_pct()) +
          "</td><td>" + std::to_string(g.replicates()) + "</td>";
@@ -94,9 +95,15 @@ std::string SweepReportHtml(const SweepBundle& b) {
              {"critical_distance_m", "%.2f"}, {"deposited_mass_kg", "%.1f"},
              {"divergence_time_s", "%.2f"}})
       h += "<td>" + MeanStd(g, k, f) + "</td>";
-    h += "</tr>";
+    const double pp = PaperValue("angle_pos_x_deg", g.slope_deg(), g.stone_pct());
+    const double pn = PaperValue("angle_neg_x_deg", g.slope_deg(), g.stone_pct());
+    h += "<td>" + (std::isfinite(pp) ? Fmt("%.2f", pp) + " / " + Fmt("%.2f", pn) : "–") +
+         "</td></tr>";
   }
-  h += "</table>";
+  h += "</table><p class=\"note\">Paper: Table 2 of Cheng, Han and Su (2020), where the case "
+       "is one of its grid. In the figures below, error bars are the replicates' standard "
+       "deviation and hollow markers the paper's values (its angles: the mean of Table 2's two "
+       "flanks).</p>";
 
   h += "<h2>Against stone content and slope (the paper's Figs. 9-12)</h2><div class=\"grid\">";
   const std::vector<std::pair<std::string, std::string>> scalars = {
@@ -108,7 +115,11 @@ std::string SweepReportHtml(const SweepBundle& b) {
 
   h += "<h2>Static accumulation angle (Table 2, eqs. 19-21)</h2><div class=\"grid\"><div>" +
        AngleFitFigure(st) + "</div><div>" +
-       ScalarFigure(st, "angle_mean_deg", "mean static angle γ (°)", false) + "</div></div>";
+       ScalarFigure(st, "angle_mean_deg", "mean static angle γ (°)", false) + "</div><div>" +
+       ScalarFigure(st, "angle_pos_x_deg", "static angle γ, +x flank (°)", true) +
+       "</div><div>" +
+       ScalarFigure(st, "angle_neg_x_deg", "static angle γ, −x flank (°)", true) +
+       "</div></div>";
   h += "<table><tr><th class=\"l\">angle</th><th class=\"l\">against</th><th>at</th><th>c0</th>"
        "<th>c1</th><th>c2</th><th>R²</th></tr>";
   for (const v1::QuadraticFit& q : st.quadratic()) {

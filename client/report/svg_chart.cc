@@ -53,15 +53,18 @@ std::string TickLabel(double v) {
   return buf;
 }
 
-std::string Marker(int shape, double x, double y, const char* colour) {
+// A marker; `open` draws it hollow (white inside, its colour around; the diamond always is).
+std::string Marker(int shape, double x, double y, const char* colour, bool open = false) {
   const std::string c = colour;
+  const std::string paint = open ? "fill=\"white\" stroke=\"" + c + "\" stroke-width=\"1.5\""
+                                 : "fill=\"" + c + "\"";
   switch (shape) {
     case 1:
       return "<rect x=\"" + Num(x - 3.5) + "\" y=\"" + Num(y - 3.5) +
-             "\" width=\"7\" height=\"7\" fill=\"" + c + "\"/>";
+             "\" width=\"7\" height=\"7\" " + paint + "/>";
     case 2:
       return "<path d=\"M" + Num(x) + "," + Num(y - 4.5) + " L" + Num(x + 4) + "," +
-             Num(y + 3) + " L" + Num(x - 4) + "," + Num(y + 3) + "Z\" fill=\"" + c + "\"/>";
+             Num(y + 3) + " L" + Num(x - 4) + "," + Num(y + 3) + "Z\" " + paint + "/>";
     case 3:
       return "<path d=\"M" + Num(x) + "," + Num(y - 4.5) + " L" + Num(x + 4.5) + "," + Num(y) +
              " L" + Num(x) + "," + Num(y + 4.5) + " L" + Num(x - 4.5) + "," + Num(y) +
@@ -71,8 +74,7 @@ std::string Marker(int shape, double x, double y, const char* colour) {
              Num(y + 4) + " M" + Num(x - 4) + "," + Num(y + 4) + " L" + Num(x + 4) + "," +
              Num(y - 4) + "\" stroke=\"" + c + "\" stroke-width=\"2\"/>";
     default:
-      return "<circle cx=\"" + Num(x) + "\" cy=\"" + Num(y) + "\" r=\"3.5\" fill=\"" + c +
-             "\"/>";
+      return "<circle cx=\"" + Num(x) + "\" cy=\"" + Num(y) + "\" r=\"3.5\" " + paint + "/>";
   }
 }
 
@@ -94,7 +96,13 @@ std::string SvgChart::Render(int width, int height) const {
       ax = std::min(ax, x), bx = std::max(bx, x), ay = std::min(ay, y), by = std::max(by, y);
     };
     for (const Series& s : series_)
-      for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) take(s.x[i], s.y[i]);
+      for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) {
+        take(s.x[i], s.y[i]);
+        if (i < s.err.size() && s.err[i] > 0) {
+          take(s.x[i], s.y[i] - s.err[i]);
+          take(s.x[i], s.y[i] + s.err[i]);
+        }
+      }
     for (const Shape& s : shapes_)
       for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i) take(s.x[i], s.y[i]);
     if (!std::isfinite(ax)) ax = 0, bx = 1, ay = 0, by = 1;
@@ -104,8 +112,30 @@ std::string SvgChart::Render(int width, int height) const {
     if (!x_fixed_) xlo = ax - px, xhi = bx + px;
     if (!y_fixed_) ylo = ay - py, yhi = by + py;
   }
-  const double left = 70, right = 20, top = 34, bottom = 78;
-  double pw = width - left - right, ph = height - top - bottom;
+  // The legend below the plot, in rows: the plot gives up what more than one row needs.
+  struct Entry {
+    std::string label;
+    int style;
+    bool line = true, open = false;
+    double w = 0;  // width in user units
+  };
+  std::vector<Entry> legend;
+  for (const Shape& s : shapes_)
+    if (!s.label.empty()) legend.push_back({s.label, s.style});
+  for (size_t k = 0; k < series_.size(); ++k)
+    if (!series_[k].label.empty())
+      legend.push_back({series_[k].label,
+                        series_[k].style >= 0 ? series_[k].style : static_cast<int>(k),
+                        series_[k].line, series_[k].open});
+  const double left = 70, right = 20, top = 34;
+  int rows = legend.empty() ? 0 : 1;
+  for (double lx = left; Entry& e : legend) {
+    e.w = 34 + 7.0 * e.label.size();
+    if (lx + e.w > width - right && lx > left) lx = left, ++rows;
+    lx += e.w;
+  }
+  const double bottom = 78 + 16.0 * std::max(0, rows - 1);
+  double pw = width - left - right, ph = std::max(40.0, height - top - bottom);
   if (equal_) {
     const double sx = pw / (xhi - xlo), sy = ph / (yhi - ylo);
     if (sx > sy) {
@@ -147,7 +177,6 @@ std::string SvgChart::Render(int width, int height) const {
   o += "<svg x=\"" + Num(left) + "\" y=\"" + Num(top) + "\" width=\"" + Num(pw) + "\" height=\"" +
        Num(ph) + "\" viewBox=\"" + Num(left) + " " + Num(top) + " " + Num(pw) + " " + Num(ph) +
        "\" overflow=\"hidden\">";
-  std::vector<std::pair<std::string, int>> legend;
   for (const Shape& s : shapes_) {
     const Style& st = kStyles[s.style % kNumStyles];
     std::string d;
@@ -157,7 +186,6 @@ std::string SvgChart::Render(int width, int height) const {
     o += "<path d=\"" + d + (s.filled ? "Z" : "") + "\" fill=\"" +
          (s.filled ? std::string(st.colour) : "none") + "\" fill-opacity=\"0.35\" stroke=\"" +
          st.colour + "\" stroke-width=\"1.5\" stroke-dasharray=\"" + st.dash + "\"/>";
-    if (!s.label.empty()) legend.emplace_back(s.label, s.style);
   }
   for (size_t k = 0; k < series_.size(); ++k) {
     const Series& s = series_[k];
@@ -176,12 +204,21 @@ std::string SvgChart::Render(int width, int height) const {
     if (s.line && !d.empty())
       o += "<path d=\"" + d + "\" fill=\"none\" stroke=\"" + st.colour +
            "\" stroke-width=\"2\" stroke-dasharray=\"" + st.dash + "\"/>";
+    for (size_t i = 0; i < s.x.size() && i < s.y.size() && i < s.err.size(); ++i) {
+      const double e = s.err[i];
+      if (!std::isfinite(s.x[i]) || !std::isfinite(s.y[i]) || !(e > 0) || !std::isfinite(e))
+        continue;
+      const double px = X(s.x[i]), lo = Y(s.y[i] - e), hi = Y(s.y[i] + e);
+      o += "<path class=\"errbar\" d=\"M" + Num(px) + "," + Num(lo) + " L" + Num(px) + "," +
+           Num(hi) + " M" + Num(px - 4) + "," + Num(lo) + " L" + Num(px + 4) + "," + Num(lo) +
+           " M" + Num(px - 4) + "," + Num(hi) + " L" + Num(px + 4) + "," + Num(hi) +
+           "\" stroke=\"" + st.colour + "\" stroke-width=\"1.2\" fill=\"none\"/>";
+    }
     if (s.markers) {
       for (size_t i = 0; i < s.x.size() && i < s.y.size(); ++i)
         if (std::isfinite(s.x[i]) && std::isfinite(s.y[i]))
-          o += Marker(st.marker, X(s.x[i]), Y(s.y[i]), st.colour);
+          o += Marker(st.marker, X(s.x[i]), Y(s.y[i]), st.colour, s.open);
     }
-    if (!s.label.empty()) legend.emplace_back(s.label, style);
   }
   for (const RefLine& r : refs_) {
     if (!std::isfinite(r.at)) continue;
@@ -200,15 +237,17 @@ std::string SvgChart::Render(int width, int height) const {
   o += "</svg>";
   // Legend below the plot, in rows.
   double lx = left, ly = top + ph + 56;
-  for (const auto& [label, style] : legend) {
-    const Style& st = kStyles[style % kNumStyles];
-    const double w = 34 + 7.0 * label.size();
-    if (lx + w > width - right) lx = left, ly += 16;
-    o += "<line x1=\"" + Num(lx) + "\" y1=\"" + Num(ly - 4) + "\" x2=\"" + Num(lx + 22) +
-         "\" y2=\"" + Num(ly - 4) + "\" stroke=\"" + st.colour +
-         "\" stroke-width=\"2\" stroke-dasharray=\"" + st.dash + "\"/>";
-    o += Marker(st.marker, lx + 11, ly - 4, st.colour);
-    o += "<text x=\"" + Num(lx + 27) + "\" y=\"" + Num(ly) + "\">" + XmlEscape(label) + "</text>";
+  for (const Entry& e : legend) {
+    const Style& st = kStyles[e.style % kNumStyles];
+    const double w = e.w;
+    if (lx + w > width - right && lx > left) lx = left, ly += 16;
+    if (e.line)
+      o += "<line x1=\"" + Num(lx) + "\" y1=\"" + Num(ly - 4) + "\" x2=\"" + Num(lx + 22) +
+           "\" y2=\"" + Num(ly - 4) + "\" stroke=\"" + st.colour +
+           "\" stroke-width=\"2\" stroke-dasharray=\"" + st.dash + "\"/>";
+    o += Marker(st.marker, lx + 11, ly - 4, st.colour, e.open);
+    o += "<text x=\"" + Num(lx + 27) + "\" y=\"" + Num(ly) + "\">" + XmlEscape(e.label) +
+         "</text>";
     lx += w;
   }
   o += "</svg>";

@@ -14,8 +14,11 @@ struct Series {
   Series(std::string l) : label(std::move(l)) {}  // NOLINT: {"fine"} reads well
   std::string label;
   std::vector<double> x, y;  // NaN points are skipped
+  std::vector<double> err;   // per point, half the height of its error bar (none if NaN,
+                             // not positive or missing): e.g. the replicates' standard deviation
   bool line = true;          // join the points
   bool markers = true;
+  bool open = false;         // hollow markers (e.g. a published value beside ours)
   int style = -1;            // palette index; -1 = the series' position
 };
 

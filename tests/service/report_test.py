@@ -41,7 +41,7 @@ class ReportTest(ServiceCase):
         urls = set(re.findall(r"https?://[^\s\"'<>)]+", html)) - {"http://www.w3.org/2000/svg"}
         self.assertEqual(urls, set())
         for text in ["Deposit characteristics", "quadratic fits", "Trends", "outlines",
-                     "Reproducing every number", "packing seed"]:
+                     "Reproducing every number", "packing seed", "paper γ +x / −x"]:
             self.assertIn(text, html)
 
         netlog = os.path.join(s.dir, "netlog.json")
@@ -51,9 +51,10 @@ class ReportTest(ServiceCase):
         m = re.search(r'id="render-check">charts: (\d+), empty: (\d+)<', dom)
         self.assertIsNotNone(m, "the render check did not run")
         charts, empty = int(m.group(1)), int(m.group(2))
-        # 8 scalar figures, 2 angle figures, 2 plan views, per case 4 time/band figures and
-        # a force PDF per pair type in contact at the end (from its force_pdf.csv).
-        expected = 8 + 2 + 2
+        # 8 scalar figures, 4 angle figures (fits, against slope, each flank), 2 plan views, per
+        # case 4 time/band figures and a force PDF per pair type in contact at the end (from
+        # its force_pdf.csv).
+        expected = 8 + 4 + 2
         for c in s.demctl_json("list", "--sweep", sid)["cases"]:
             pdfs = os.path.join(s.dir, "pdf-" + c["id"])
             self.assertEqual(s.demctl("fetch", c["id"], "--out", pdfs, "--name",
