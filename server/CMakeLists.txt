@@ -4,7 +4,7 @@ find_package(OpenSSL REQUIRED)
 file(GLOB DEM_SERVER_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM DEM_SERVER_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 add_library(dem_server STATIC ${DEM_SERVER_SOURCES})
-target_link_libraries(dem_server PUBLIC dem_model dem_proto dem_params dem_stats SQLite::SQLite3
+target_link_libraries(dem_server PUBLIC dem_model dem_model_proto dem_proto dem_stats SQLite::SQLite3
                                         spdlog::spdlog OpenSSL::Crypto)
 
 add_executable(demd ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)

@@ -11,6 +11,7 @@
 #include "dem/v1/job.pb.h"
 #include "server/job_store.h"
 #include "model/status.h"
+#include "model/text.h"
 
 // In handlers: return a non-OK grpc::Status, or bind `lhs` to a Result's value.
 #define DEM_GRPC_RETURN_IF_ERROR(expr)           \
@@ -42,15 +43,6 @@ Result<int64_t> ParseId(const std::string& text, char prefix, const std::string&
 std::string CaseId(int64_t id);   // "c-17"
 std::string SweepId(int64_t id);  // "s-3"
 
-// `s` as valid UTF-8 (what a proto string must hold): each byte that does not begin a
-// well-formed sequence becomes U+FFFD. Cut to at most `max_bytes` at a character boundary.
-// A reason cut inside a character made every listing that held its case fail to serialize.
-std::string Utf8Clean(std::string_view s, size_t max_bytes = std::string::npos);
-
-// A value from a request as an error message shows it: quoted, cut to 64 bytes (at a character
-// boundary) with its full length after, so that a megabyte sent comes back as a line and the
-// reply stays within gRPC's size limits, e.g. "xxxx..." (1048576 bytes).
-std::string Shown(std::string_view s);
 
 v1::Case ToProto(const CaseRecord& c);
 v1::Sweep ToProto(const SweepRecord& s);

@@ -1,7 +1,8 @@
 // Request validation for demd: every field a client sends is checked here before anything is
 // stored. Messages name the field by its path in the request (e.g. "spec.overrides.
-// restitution") and the allowed range. Override ranges come from the flume's own parameter
-// table (worker/scenario/flume_params), so demd and the worker agree on what is valid.
+// restitution") and the allowed range. A case's rules are the model's own
+// (scenario::CaseSpec::Validate, model/case_spec.h), which the worker applies too, so demd and
+// the worker agree on what is valid by construction; a sweep's lists are checked here.
 #ifndef DEMSVC_SERVER_VALIDATE_H_
 #define DEMSVC_SERVER_VALIDATE_H_
 

@@ -40,10 +40,11 @@ target_link_libraries(server_tests PRIVATE dem_server GTest::gtest_main)
 target_compile_options(server_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(server_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 120)
 
-# The worker's service layer (worker/serve): the API's result message from a case's result.
+# The worker's service layer (worker/serve): the API's result message from a case's result, and
+# one set of case rules for the file, demd and the worker.
 file(GLOB SERVE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*_test.cc)
 add_executable(serve_tests ${SERVE_TEST_SOURCES})
-target_link_libraries(serve_tests PRIVATE dem_serve GTest::gtest_main)
+target_link_libraries(serve_tests PRIVATE dem_serve dem_server GTest::gtest_main)
 target_compile_options(serve_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(serve_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 

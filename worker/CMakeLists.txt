@@ -32,16 +32,10 @@ list(REMOVE_ITEM DEM_ANALYSIS_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/analysis/fit.c
 add_library(dem_analysis STATIC ${DEM_ANALYSIS_SOURCES})
 target_link_libraries(dem_analysis PUBLIC dem_engine dem_stats)
 
-# The flume's parameters and presets: a table of named numbers with no engine dependency, so
-# demd validates overrides with the same ranges as the worker.
-add_library(dem_params STATIC ${CMAKE_CURRENT_SOURCE_DIR}/scenario/flume_params.cc)
-target_link_libraries(dem_params PUBLIC dem_model)
-
 # The paper's flume: presets, cases, the case runner and its result files.
 file(GLOB DEM_SCENARIO_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scenario/*.cc)
-list(REMOVE_ITEM DEM_SCENARIO_SOURCES ${CMAKE_CURRENT_SOURCE_DIR}/scenario/flume_params.cc)
 add_library(dem_scenario STATIC ${DEM_SCENARIO_SOURCES})
-target_link_libraries(dem_scenario PUBLIC dem_scene dem_analysis dem_params)
+target_link_libraries(dem_scenario PUBLIC dem_scene dem_analysis dem_model)
 # The version header, regenerated on every build (see version.cmake).
 set(DEMSVC_VERSION_HEADER ${CMAKE_CURRENT_BINARY_DIR}/generated/demsvc_version.h)
 add_custom_target(demsvc_version
@@ -58,7 +52,8 @@ target_include_directories(dem_scenario PRIVATE ${CMAKE_CURRENT_BINARY_DIR}/gene
 file(GLOB DEM_SERVE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/serve/*.cc)
 add_library(dem_serve STATIC ${DEM_SERVE_SOURCES})
 find_package(OpenSSL REQUIRED)
-target_link_libraries(dem_serve PUBLIC dem_scenario dem_proto spdlog::spdlog OpenSSL::Crypto)
+target_link_libraries(dem_serve PUBLIC dem_scenario dem_proto dem_model_proto spdlog::spdlog
+                      OpenSSL::Crypto)
 
 add_executable(dem-worker ${CMAKE_CURRENT_SOURCE_DIR}/main.cc)
 target_link_libraries(dem-worker PRIVATE dem_serve dem_scenario spdlog::spdlog)

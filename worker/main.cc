@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "worker/scenario/case_runner.h"
-#include "worker/scenario/case_spec.h"
+#include "worker/scenario/case_file.h"
 #include "worker/scenario/flume.h"
 #include "worker/scenario/result_files.h"
 #include "worker/scenario/sweep_report.h"

@@ -9,7 +9,7 @@
 #include <memory>
 #include <string>
 
-#include "worker/scenario/case_spec.h"
+#include "worker/scenario/case_file.h"
 #include "worker/scene/scene_builder.h"
 
 namespace dem::bench {

@@ -3,8 +3,8 @@
 #include <cstdint>
 #include <string_view>
 
-#include "worker/scenario/case_spec.h"
-#include "worker/scenario/flume_params.h"
+#include "worker/scenario/case_file.h"
+#include "model/flume_params.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text(reinterpret_cast<const char*>(data), size);

@@ -21,8 +21,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     if (!c.ParseFromString(bytes)) return 0;
     const dem::Status st = dem::server::ValidateCase(c, "spec", true);
     if (!st.ok() && st.message().size() > 4096) std::abort();
-    const std::string shown = dem::server::Shown(c.preset());
-    if (shown.size() > 64 + 40 || dem::server::Utf8Clean(shown) != shown) std::abort();
+    const std::string shown = dem::Shown(c.preset());
+    if (shown.size() > 64 + 40 || dem::Utf8Clean(shown) != shown) std::abort();
   }
   return 0;
 }

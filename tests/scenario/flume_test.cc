@@ -13,8 +13,8 @@
 
 #include "worker/engine/engine.h"
 #include "worker/scenario/case_runner.h"
-#include "worker/scenario/case_spec.h"
-#include "worker/scenario/flume_params.h"
+#include "worker/scenario/case_file.h"
+#include "model/flume_params.h"
 
 namespace dem::scenario {
 namespace {

@@ -7,7 +7,7 @@
 #include <cmath>
 
 #include "server/auth.h"
-#include "worker/scenario/flume_params.h"
+#include "model/flume_params.h"
 
 namespace dem::server {
 namespace {

@@ -22,7 +22,7 @@
 #include "worker/analysis/deposit.h"
 #include "worker/analysis/time_series.h"
 #include "model/status.h"
-#include "worker/scenario/case_spec.h"
+#include "worker/scenario/case_file.h"
 #include "worker/scene/runner.h"
 
 namespace dem::scenario {

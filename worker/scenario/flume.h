@@ -24,8 +24,8 @@
 #include "worker/engine/clump.h"
 #include "worker/engine/snapshot.h"
 #include "model/status.h"
-#include "worker/scenario/case_spec.h"
-#include "worker/scenario/flume_params.h"
+#include "worker/scenario/case_file.h"
+#include "model/flume_params.h"
 #include "worker/scene/scene.h"
 
 namespace dem::scenario {

@@ -23,6 +23,7 @@
 #include <vector>
 
 #include "dem/v1/worker_service.grpc.pb.h"
+#include "model/case_proto.h"
 #include "proto/client_credentials.h"
 #include "worker/scenario/case_runner.h"
 #include "worker/serve/result_proto.h"
@@ -305,7 +306,9 @@ grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) 
 }
 
 void Agent::RunLeased(const v1::LeaseResponse& lease) {
-  const scenario::CaseSpec spec = FromProto(lease.spec());
+  // A case this build cannot read (an override of a newer release) fails for good, saying why.
+  const Result<scenario::CaseSpec> read = CaseFromProto(lease.spec(), "spec.");
+  const scenario::CaseSpec spec = read.ok() ? *read : scenario::CaseSpec{};
   spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
                lease.case_id(), lease.attempt(), spec.slope_deg, spec.stone_pct, spec.replicate,
                spec.preset);
@@ -359,7 +362,8 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
   };
-  Result<scenario::CaseResult> r = RunCaseCatching(spec, ro);
+  Result<scenario::CaseResult> r =
+      read.ok() ? RunCaseCatching(spec, ro) : Result<scenario::CaseResult>(read.status());
   if (r.ok() && r->resumed_at_step >= 0)
     spdlog::info("case {}: carried on from the resume point at step {}", lease.case_id(),
                  r->resumed_at_step);

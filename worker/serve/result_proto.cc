@@ -7,24 +7,6 @@
 
 namespace dem::serve {
 
-scenario::CaseSpec FromProto(const v1::CaseSpec& p) {
-  scenario::CaseSpec c;
-  c.slope_deg = p.slope_deg();
-  c.stone_pct = p.stone_pct();
-  c.replicate = p.replicate();
-  if (!p.preset().empty()) c.preset = p.preset();
-  if (p.has_seed()) c.seed = p.seed();
-  // Overrides by field name: the proto's names are FlumeParams' names.
-  const google::protobuf::Message& o = p.overrides();
-  const google::protobuf::Reflection* r = o.GetReflection();
-  const google::protobuf::Descriptor* d = o.GetDescriptor();
-  for (int i = 0; i < d->field_count(); ++i) {
-    const google::protobuf::FieldDescriptor* f = d->field(i);
-    if (r->HasField(o, f)) c.overrides.emplace_back(f->name(), r->GetDouble(o, f));
-  }
-  return c;
-}
-
 namespace {
 
 void SetFit(const analysis::FlankFit& f, v1::FlankFit* p) {

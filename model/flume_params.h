@@ -3,8 +3,8 @@
 //
 // Each field has a snake_case name with its unit as suffix (the same names in case files, the
 // API and result.json); ApplyOverride sets one by that name. Validate() names the bad field.
-#ifndef DEMSVC_WORKER_SCENARIO_FLUME_PARAMS_H_
-#define DEMSVC_WORKER_SCENARIO_FLUME_PARAMS_H_
+#ifndef DEMSVC_MODEL_FLUME_PARAMS_H_
+#define DEMSVC_MODEL_FLUME_PARAMS_H_
 
 #include <string>
 #include <string_view>
@@ -138,4 +138,4 @@ std::vector<std::string> DescribeChanges(const FlumeParams& p);
 
 }  // namespace dem::scenario
 
-#endif  // DEMSVC_WORKER_SCENARIO_FLUME_PARAMS_H_
+#endif  // DEMSVC_MODEL_FLUME_PARAMS_H_

@@ -1,4 +1,4 @@
-#include "worker/scenario/flume_params.h"
+#include "model/flume_params.h"
 
 #include <cmath>
 #include <sstream>
