@@ -7,31 +7,23 @@
 
 #include "client/report/svg_chart.h"
 #include "model/result_scalars.h"
+#include "model/states.h"
 
 namespace dem::cli {
 
 using report::Fmt;
 
 std::string StateName(v1::JobState s) {
-  switch (s) {
-    case v1::JOB_STATE_QUEUED: return "queued";
-    case v1::JOB_STATE_RUNNING: return "running";
-    case v1::JOB_STATE_SUCCEEDED: return "succeeded";
-    case v1::JOB_STATE_FAILED: return "failed";
-    case v1::JOB_STATE_CANCELLED: return "cancelled";
-    default: return "unknown";
-  }
+  // JobState's values are CaseState's (model/states.h), with one spelling each.
+  if (s < v1::JOB_STATE_QUEUED || s > v1::JOB_STATE_CANCELLED) return "unknown";
+  return Name(static_cast<CaseState>(s));
 }
 
 bool StateFromName(const std::string& name, v1::JobState* s) {
-  for (v1::JobState st : {v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING, v1::JOB_STATE_SUCCEEDED,
-                          v1::JOB_STATE_FAILED, v1::JOB_STATE_CANCELLED}) {
-    if (StateName(st) == name) {
-      *s = st;
-      return true;
-    }
-  }
-  return false;
+  CaseState c;
+  if (!ParseCaseState(name, &c)) return false;
+  *s = static_cast<v1::JobState>(c);
+  return true;
 }
 
 std::string Describe(const v1::CaseSpec& s) {
@@ -53,7 +45,7 @@ std::string ProgressBar(const v1::Progress& p, int width) {
   const int filled = static_cast<int>(std::lround(pct / 100 * width));
   std::string bar = "[" + std::string(filled, '#') + std::string(width - filled, '-') + "] ";
   bar += Fmt("%3.0f %% ", pct) + (p.phase().empty() ? "starting" : p.phase());
-  if (p.phase() == "running") bar += Fmt(" t=%.2f s", p.sim_time_s());
+  if (p.phase() == Name(Phase::kRunning)) bar += Fmt(" t=%.2f s", p.sim_time_s());
   if (p.mass_arrived_kg() > 0) bar += Fmt(", %.1f kg on the plate", p.mass_arrived_kg());
   if (p.eta_s() > 0) bar += ", ETA <= " + HumanDuration(p.eta_s());
   return bar;

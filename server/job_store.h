@@ -14,14 +14,12 @@
 #include <string>
 #include <vector>
 
+#include "model/states.h"
 #include "model/status.h"
 
 namespace dem::server {
 
 // Numbering matches dem.v1.JobState.
-enum class CaseState { kQueued = 1, kRunning = 2, kSucceeded = 3, kFailed = 4, kCancelled = 5 };
-const char* CaseStateName(CaseState s);  // "queued", "running", ...
-bool IsFinal(CaseState s);
 
 struct NewCase {
   std::string spec;  // serialized dem.v1.CaseSpec

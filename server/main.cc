@@ -258,7 +258,7 @@ int main(int argc, char** argv) {
         spdlog::error("expiring leases: {}", expired.status().message());
       } else {
         for (const CaseRecord& c : *expired) {
-          spdlog::warn("case {} {}: {}", CaseId(c.id), CaseStateName(c.state), c.error);
+          spdlog::warn("case {} {}: {}", CaseId(c.id), Name(c.state), c.error);
           hub.Notify(c.id, c.sweep_id);
         }
         if (!expired->empty()) backend.work.Notify();

@@ -5,8 +5,21 @@
 #include <optional>
 #include <random>
 
+#include "model/queue_policy.h"
+
 namespace dem::server {
 namespace {
+
+// The state column's numbers in SQL text: CaseState's values (model/states.h), which never
+// change (the API's JobState has the same).
+#define kSqlQueued "1"
+#define kSqlRunning "2"
+#define kSqlSucceeded "3"
+#define kSqlCancelled "5"
+static_assert(static_cast<int>(CaseState::kQueued) == 1 &&
+              static_cast<int>(CaseState::kRunning) == 2 &&
+              static_cast<int>(CaseState::kSucceeded) == 3 &&
+              static_cast<int>(CaseState::kCancelled) == 5);
 
 // Each entry moves the schema one version up; never edit one that has shipped, add another.
 const char* const kMigrations[] = {
@@ -166,21 +179,6 @@ Status LeaseLost(int64_t case_id) {
 }
 
 }  // namespace
-
-const char* CaseStateName(CaseState s) {
-  switch (s) {
-    case CaseState::kQueued: return "queued";
-    case CaseState::kRunning: return "running";
-    case CaseState::kSucceeded: return "succeeded";
-    case CaseState::kFailed: return "failed";
-    case CaseState::kCancelled: return "cancelled";
-  }
-  return "unknown";
-}
-
-bool IsFinal(CaseState s) {
-  return s == CaseState::kSucceeded || s == CaseState::kFailed || s == CaseState::kCancelled;
-}
 
 // BEGIN IMMEDIATE ... COMMIT; rolls back unless committed.
 class SqliteJobStore::Txn {
@@ -364,7 +362,9 @@ Result<SweepRecord> SqliteJobStore::SweepCounts(SweepRecord s) {
   while (q.Next(&st)) {
     const int state = static_cast<int>(q.ColInt(0));
     const int n = static_cast<int>(q.ColInt(1));
-    if (state >= 1 && state <= 5) s.counts[state] += n;
+    if (state >= static_cast<int>(CaseState::kQueued) &&
+        state <= static_cast<int>(CaseState::kCancelled))
+      s.counts[state] += n;
     s.counts[0] += n;
   }
   DEM_RETURN_IF_ERROR(st);
@@ -442,7 +442,7 @@ Result<std::optional<CaseRecord>> SqliteJobStore::LeaseNext(const std::string& w
   int64_t id = -1;
   Status st;
   if (!preferred.empty()) {
-    std::string sql = "SELECT id FROM cases WHERE state = 1 AND id IN (";
+    std::string sql = "SELECT id FROM cases WHERE state = " kSqlQueued " AND id IN (";
     for (size_t k = 0; k < preferred.size(); ++k) sql += k ? ",?" : "?";
     sql += ") ORDER BY id LIMIT 1";
     Stmt p(db_, sql.c_str());
@@ -451,7 +451,7 @@ Result<std::optional<CaseRecord>> SqliteJobStore::LeaseNext(const std::string& w
     DEM_RETURN_IF_ERROR(st);
   }
   if (id < 0) {
-    Stmt q(db_, "SELECT id FROM cases WHERE state = 1 ORDER BY id LIMIT 1");
+    Stmt q(db_, "SELECT id FROM cases WHERE state = " kSqlQueued " ORDER BY id LIMIT 1");
     if (!q.Next(&st)) {
       DEM_RETURN_IF_ERROR(st);
       return std::optional<CaseRecord>();
@@ -459,7 +459,7 @@ Result<std::optional<CaseRecord>> SqliteJobStore::LeaseNext(const std::string& w
     id = q.ColInt(0);
   }
   Stmt u(db_,
-         "UPDATE cases SET state = 2, attempts = attempts + 1, worker_id = ?, lease_id = ?,"
+         "UPDATE cases SET state = " kSqlRunning ", attempts = attempts + 1, worker_id = ?, lease_id = ?,"
          " started_ms = ?, deadline_ms = ?, progress = x'' WHERE id = ?");
   u.Text(1, worker_id).Text(2, NewLeaseId()).Int(3, now).Int(4, now + duration_ms).Int(5, id);
   DEM_RETURN_IF_ERROR(u.Run());
@@ -481,7 +481,7 @@ Result<RenewOutcome> SqliteJobStore::Renew(int64_t case_id, const std::string& l
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
   Stmt u(db_,
-         "UPDATE cases SET deadline_ms = ?, progress = ? WHERE id = ? AND state = 2 AND"
+         "UPDATE cases SET deadline_ms = ?, progress = ? WHERE id = ? AND state = " kSqlRunning " AND"
          " lease_id = ?");
   u.Int(1, now + duration_ms).Blob(2, progress).Int(3, case_id).Text(4, lease_id);
   DEM_RETURN_IF_ERROR(u.Run());
@@ -510,7 +510,7 @@ Result<RenewOutcome> SqliteJobStore::Renew(int64_t case_id, const std::string& l
 
 Status SqliteJobStore::CheckLease(int64_t case_id, const std::string& lease_id) {
   std::lock_guard<std::mutex> lock(mu_);
-  Stmt q(db_, "SELECT 1 FROM cases WHERE id = ? AND state = 2 AND lease_id = ?");
+  Stmt q(db_, "SELECT 1 FROM cases WHERE id = ? AND state = " kSqlRunning " AND lease_id = ?");
   q.Int(1, case_id).Text(2, lease_id);
   Status st;
   if (q.Next(&st)) return Status::Ok();
@@ -524,7 +524,7 @@ Status SqliteJobStore::PutArtifact(int64_t case_id, const std::string& lease_id,
   std::lock_guard<std::mutex> lock(mu_);
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
-  Stmt q(db_, "SELECT 1 FROM cases WHERE id = ? AND state = 2 AND lease_id = ?");
+  Stmt q(db_, "SELECT 1 FROM cases WHERE id = ? AND state = " kSqlRunning " AND lease_id = ?");
   q.Int(1, case_id).Text(2, lease_id);
   Status st;
   if (!q.Next(&st)) {
@@ -593,8 +593,8 @@ Status SqliteJobStore::Complete(int64_t case_id, const std::string& lease_id,
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
   Stmt u(db_,
-         "UPDATE cases SET state = 3, finished_ms = ?, deadline_ms = 0, error = '' WHERE id = ?"
-         " AND state = 2 AND lease_id = ?");
+         "UPDATE cases SET state = " kSqlSucceeded ", finished_ms = ?, deadline_ms = 0, error = '' WHERE id = ?"
+         " AND state = " kSqlRunning " AND lease_id = ?");
   u.Int(1, now).Int(2, case_id).Text(3, lease_id);
   DEM_RETURN_IF_ERROR(u.Run());
   if (sqlite3_changes(db_) == 0) return LeaseLost(case_id);
@@ -640,28 +640,20 @@ Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& leas
   Result<CaseRecord> c = GetCaseLocked(case_id);
   if (!c.ok()) return c.status();
   if (c->state != CaseState::kRunning || c->lease_id != lease_id) return LeaseLost(case_id);
-  CaseState next = CaseState::kQueued;
-  std::string error = reason;
-  if (c->cancel_requested) {
-    next = CaseState::kCancelled;
-    error = "cancelled";
-  } else if (kind == FailKind::kPermanent) {
-    next = CaseState::kFailed;
-  } else if (kind == FailKind::kHandback && HandbacksOf(case_id) < kFreeHandbacks) {
-    // A worker that stops on purpose does not use up an attempt, the first kFreeHandbacks
-    // times; later hand-backs count as attempts (below), so that a case handed back over and
-    // over by a faulty or hostile worker ends instead of circling for ever.
+  const AttemptEnd how = kind == FailKind::kPermanent  ? AttemptEnd::kPermanent
+                        : kind == FailKind::kHandback ? AttemptEnd::kHandedBack
+                                                      : AttemptEnd::kFailed;
+  const AttemptOutcome o = EndAttempt(
+      {c->attempts, HandbacksOf(case_id), c->cancel_requested}, how, reason, c->worker_id,
+      max_attempts);
+  if (o.free_handback) {
     Stmt u(db_,
            "UPDATE cases SET attempts = MAX(attempts - 1, 0), handbacks = handbacks + 1"
            " WHERE id = ?");
     u.Int(1, case_id);
     DEM_RETURN_IF_ERROR(u.Run());
-  } else if (c->attempts >= max_attempts) {
-    next = CaseState::kFailed;
-    error = reason + " (attempt " + std::to_string(c->attempts) + " of " +
-            std::to_string(max_attempts) + ", no retry left)";
   }
-  c = EndLease(case_id, next, error, now);
+  c = EndLease(case_id, o.next, o.error, now);
   if (!c.ok()) return c.status();
   DEM_RETURN_IF_ERROR(txn.Commit());
   return c;
@@ -672,21 +664,14 @@ Result<std::vector<CaseRecord>> SqliteJobStore::ExpireLeases(int64_t now, int ma
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
   Result<std::vector<CaseRecord>> expired =
-      CasesWhere("state = 2 AND deadline_ms < ?1 AND ?2 = ?2", now, 0, 1 << 30);
+      CasesWhere("state = " kSqlRunning " AND deadline_ms < ?1 AND ?2 = ?2", now, 0, 1 << 30);
   if (!expired.ok() || expired->empty()) return expired;
   std::vector<CaseRecord> out;
   for (const CaseRecord& c : *expired) {
-    CaseState next = CaseState::kQueued;
-    std::string error = "lease of worker " + c.worker_id + " expired (attempt " +
-                        std::to_string(c.attempts) + " of " + std::to_string(max_attempts) + ")";
-    if (c.cancel_requested) {
-      next = CaseState::kCancelled;
-      error = "cancelled";
-    } else if (c.attempts >= max_attempts) {
-      next = CaseState::kFailed;
-      error += "; no retry left";
-    }
-    Result<CaseRecord> updated = EndLease(c.id, next, error, now);
+    // Hand-back counters do not matter to an expiry.
+    const AttemptOutcome o = EndAttempt({c.attempts, 0, c.cancel_requested},
+                                        AttemptEnd::kExpired, "", c.worker_id, max_attempts);
+    Result<CaseRecord> updated = EndLease(c.id, o.next, o.error, now);
     if (!updated.ok()) return updated.status();
     out.push_back(*updated);
   }
@@ -700,12 +685,12 @@ Result<std::vector<CaseRecord>> SqliteJobStore::CancelWhere(const char* where, i
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
   Result<std::vector<CaseRecord>> touched =
-      CasesWhere(std::string(where) + " AND state IN (1, 2) AND ?2 = ?2", id, 0, 1 << 30);
+      CasesWhere(std::string(where) + " AND state IN (" kSqlQueued ", " kSqlRunning ") AND ?2 = ?2", id, 0, 1 << 30);
   if (!touched.ok()) return touched;
   std::vector<CaseRecord> out;
   for (const CaseRecord& c : *touched) {
     Stmt u(db_, c.state == CaseState::kQueued
-                    ? "UPDATE cases SET state = 5, error = 'cancelled', finished_ms = ?1,"
+                    ? "UPDATE cases SET state = " kSqlCancelled ", error = 'cancelled', finished_ms = ?1,"
                       " cancel_requested = 1 WHERE id = ?2"
                     : "UPDATE cases SET cancel_requested = 1 WHERE id = ?2 AND ?1 = ?1");
     u.Int(1, now).Int(2, c.id);

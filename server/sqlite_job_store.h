@@ -28,8 +28,6 @@ class SqliteJobStore final : public JobStore {
 
   // The schema version this build writes (the number of migrations).
   static int SchemaVersion();
-  // Hand-backs of a case that do not use up an attempt; each later one counts as an attempt.
-  static constexpr int kFreeHandbacks = 10;
 
   Result<SubmitOutcome> AddCase(const NewCase& c, const std::string& key, int64_t now) override;
   Result<SubmitOutcome> AddSweep(const std::string& spec, const std::vector<NewCase>& cases,

@@ -193,7 +193,7 @@ grpc::Status WorkerServiceImpl::Fail(grpc::ServerContext* ctx, const v1::FailReq
                                                     : JobStore::FailKind::kRetry;
   DEM_GRPC_ASSIGN(rec, b_->store->Fail(id, req->lease_id(), reason.empty() ? "failed" : reason,
                                        kind, b_->options.max_attempts, b_->now_ms()));
-  spdlog::info("case {} {}: {}", CaseId(id), CaseStateName(rec.state), rec.error);
+  spdlog::info("case {} {}: {}", CaseId(id), Name(rec.state), rec.error);
   b_->hub->Notify(id, rec.sweep_id);
   if (rec.state == CaseState::kQueued) b_->work.Notify();
   return grpc::Status::OK;

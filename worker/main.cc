@@ -155,8 +155,8 @@ int RunCaseFile(const std::string& path, const std::string& text, const RunFlags
     const auto code = r.status().code();
     return code == dem::Status::Code::kInvalidArgument ? kExitBadInput : kExitFailure;
   }
-  if (r->stop_reason == "cancelled") return Interrupted(f);
-  std::printf("stop_reason: %s\n", r->stop_reason.c_str());
+  if (r->stop_reason == dem::StopReason::kInterrupted) return Interrupted(f);
+  std::printf("stop_reason: %s\n", dem::Name(r->stop_reason));
   for (const char* k : {"runout_m", "width_m", "max_thickness_m", "area_m2", "angle_pos_x_deg",
                         "angle_neg_x_deg", "critical_distance_m", "deposited_mass_kg",
                         "divergence_time_s"}) {
@@ -252,7 +252,7 @@ int RunCommand(const std::vector<std::string>& args) {
     std::fprintf(stderr, "dem-worker: %s\n", summary.status().message().c_str());
     return kExitFailure;
   }
-  if (summary->stop_reason == "cancelled") return Interrupted(f);
+  if (summary->stop_reason == dem::StopReason::kInterrupted) return Interrupted(f);
   return kExitOk;
 }
 

@@ -415,7 +415,7 @@ TEST(FlumeCaseTest, StoppedAndResumedCaseGivesTheSameResult) {
   Result<CaseResult> cut = run(root + "/cut", 120);  // 1200 steps into the run stage
   if (!cut.ok()) reference.join();
   ASSERT_TRUE(cut.ok()) << cut.status().message();
-  EXPECT_EQ(cut->stop_reason, "cancelled");
+  EXPECT_EQ(cut->stop_reason, StopReason::kInterrupted);
   EXPECT_TRUE(std::filesystem::exists(root + "/cut/resume_state.bin"));
   Result<CaseResult> resumed = run(root + "/cut", 0);
   reference.join();

@@ -406,7 +406,7 @@ TEST(RunnerTest, ShortRunWritesEveryOutput) {
   ro.progress = nullptr;
   Result<RunSummary> r = RunScene(*s, &*b, ro);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  EXPECT_EQ(r->stop_reason, "end_time");
+  EXPECT_EQ(r->stop_reason, StopReason::kEndTime);
   EXPECT_NEAR(r->simulated_time, 0.01, b->sim->time_step());
   EXPECT_EQ(r->bodies, 30);
   EXPECT_EQ(r->snapshots, 3);  // t = 0, 0.005, 0.01
@@ -480,9 +480,9 @@ TEST(RunnerTest, SettleThenStopAtRest) {
   ro.progress = nullptr;
   Result<RunSummary> r = RunScene(*s, &*b, ro);
   ASSERT_TRUE(r.ok()) << r.status().message();
-  EXPECT_EQ(r->settle_reason, "settled");
+  EXPECT_EQ(r->settle_reason, SettleReason::kSettled);
   EXPECT_GE(r->settle_time, 0.002);
-  EXPECT_EQ(r->stop_reason, "at_rest");
+  EXPECT_EQ(r->stop_reason, StopReason::kAtRest);
   EXPECT_GE(r->simulated_time, 0.005);
   EXPECT_LT(r->simulated_time, 0.02);
   // The gate's schedule was shifted onto the engine clock: removal at 0.2 s of the run stage.
@@ -557,36 +557,36 @@ TEST_F(ResumeTest, StoppedAndResumedRunWritesTheSameFiles) {
   std::filesystem::remove_all(dir);
   Result<RunSummary> a = Run(ref, false, 0);
   ASSERT_TRUE(a.ok()) << a.status().message();
-  ASSERT_EQ(a->stop_reason, "end_time");
+  ASSERT_EQ(a->stop_reason, StopReason::kEndTime);
   ASSERT_GT(a->settle_steps, 100);
 
   // Stopped while settling (the 5th poll: step 50), then resumed and stopped again well into
   // the run stage, then resumed to the end.
   Result<RunSummary> b1 = Run(dir, true, 5);
   ASSERT_TRUE(b1.ok()) << b1.status().message();
-  EXPECT_EQ(b1->stop_reason, "cancelled");
+  EXPECT_EQ(b1->stop_reason, StopReason::kInterrupted);
   EXPECT_EQ(b1->resumed_at_step, -1);
   EXPECT_TRUE(std::filesystem::exists(dir + "/resume_state.bin"));
   Result<ResumePointInfo> info = ReadResumePoint(dir);
   ASSERT_TRUE(info.ok()) << info.status().message();
   EXPECT_TRUE(info->exists);
-  EXPECT_EQ(info->stage, "settle");
+  EXPECT_EQ(info->stage, Phase::kSettling);
   EXPECT_EQ(info->step, 50);
 
   const int run_poll = static_cast<int>(a->settle_steps / 10) + 7;  // 70 steps (5 ms) into the run
   Result<RunSummary> b2 = Run(dir, true, run_poll - 5);  // polls counted afresh from step 50
   ASSERT_TRUE(b2.ok()) << b2.status().message();
-  EXPECT_EQ(b2->stop_reason, "cancelled");
+  EXPECT_EQ(b2->stop_reason, StopReason::kInterrupted);
   EXPECT_EQ(b2->resumed_at_step, 50);
   EXPECT_EQ(loaded_, "caller state");
   info = ReadResumePoint(dir);
   ASSERT_TRUE(info.ok()) << info.status().message();
-  EXPECT_EQ(info->stage, "run");
+  EXPECT_EQ(info->stage, Phase::kRunning);
   EXPECT_EQ(info->step, 10L * run_poll);
 
   Result<RunSummary> b3 = Run(dir, true, 0);
   ASSERT_TRUE(b3.ok()) << b3.status().message();
-  EXPECT_EQ(b3->stop_reason, "end_time");
+  EXPECT_EQ(b3->stop_reason, StopReason::kEndTime);
   EXPECT_EQ(b3->resumed_at_step, 10L * run_poll);
   EXPECT_EQ(b3->steps, a->steps);
   EXPECT_EQ(b3->settle_steps, a->settle_steps);
@@ -620,7 +620,7 @@ TEST_F(ResumeTest, APointOfAnotherRunIsRefusedOrIgnored) {
   Result<RunSummary> c = Run(dir, false, 0, "case B");
   ASSERT_TRUE(c.ok()) << c.status().message();
   EXPECT_EQ(c->resumed_at_step, -1);
-  EXPECT_EQ(c->stop_reason, "end_time");
+  EXPECT_EQ(c->stop_reason, StopReason::kEndTime);
   EXPECT_FALSE(std::filesystem::exists(dir + "/resume_state.bin"));
   EXPECT_FALSE(std::filesystem::exists(dir + "/resume_50.bin"));
 }

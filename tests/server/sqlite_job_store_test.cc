@@ -1,4 +1,5 @@
 #include "server/sqlite_job_store.h"
+#include "model/queue_policy.h"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -188,7 +189,7 @@ TEST_F(StoreTest, CompleteStoresTheResultOnceAndFailDecidesRetry) {
 TEST_F(StoreTest, ACaseHandedBackOverAndOverUsesUpItsAttempts) {
   auto a = store_->AddCase(Case(45, 30), "", 0);
   int64_t now = 10;
-  for (int i = 0; i < SqliteJobStore::kFreeHandbacks; ++i) {
+  for (int i = 0; i < kFreeHandbacks; ++i) {
     auto l = store_->LeaseNext("w", now, 1000);
     ASSERT_TRUE(l.ok() && l->has_value());
     auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,

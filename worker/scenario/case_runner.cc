@@ -101,7 +101,7 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
       fs->scene, {.threads = options.threads > 0 ? options.threads : -1}, options.cancelled);
   if (!built.ok() && built.status().code() == Status::Code::kCancelled) {
     CaseResult stopped;  // stopped while placing the fill: nothing to resume but the case
-    stopped.stop_reason = "cancelled";
+    stopped.stop_reason = StopReason::kInterrupted;
     return stopped;
   }
   if (!built.ok()) return built.status();
@@ -136,7 +136,7 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   result.resumed_at_step = summary->resumed_at_step;
   // Stopped part way: no analysis and no result files (result.json means a finished case);
   // the runner's resume point carries it on.
-  if (result.stop_reason == "cancelled") return result;
+  if (result.stop_reason == StopReason::kInterrupted) return result;
   result.settle_reason = summary->settle_reason;
 
   Simulation& sim = *built->sim;

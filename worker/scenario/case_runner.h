@@ -48,10 +48,11 @@ struct CaseRunOptions {
 std::string CaseResumeKey(const CaseSpec& spec);
 
 struct CaseResult {
-  std::string stop_reason;    // "at_rest", "max_time" or "cancelled" (then nothing else is set
+  StopReason stop_reason = StopReason::kMaxTime;  // at rest, max time or interrupted (then
+                              // nothing else is set
                               // and no result files are written)
   long resumed_at_step = -1;  // the engine step the run carried on from, or -1
-  std::string settle_reason;  // "settled" or "max_time"
+  SettleReason settle_reason = SettleReason::kNone;  // settled or max time
   analysis::DepositResult deposit;
   double divergence_time = 0;  // s, NaN if never
   std::vector<analysis::CaseSample> series;

@@ -169,8 +169,8 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   for (const auto& [k, v] : f.spec->overrides) j.Field(k, v);
   j.EndObject().EndObject();
   j.Field("engine_version", EngineVersion());
-  j.Field("stop_reason", r.stop_reason);
-  j.Field("settle_reason", r.settle_reason);
+  j.Field("stop_reason", Name(r.stop_reason));
+  j.Field("settle_reason", Name(r.settle_reason));
   for (const auto& [k, v] : r.scalars) j.Field(k, v);
   WriteFlank(j, "angle_fit_pos_x", d.pos_x);
   WriteFlank(j, "angle_fit_neg_x", d.neg_x);

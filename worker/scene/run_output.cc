@@ -175,9 +175,9 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
   FILE* f = std::fopen(tmp.c_str(), "w");
   if (f == nullptr) return Status::IoError(tmp + ": cannot open for writing: " + strerror(errno));
   std::fprintf(f, "{\n  \"scene\": %s,\n", JsonQuote(scene.source).c_str());
-  std::fprintf(f, "  \"stop_reason\": %s,\n", JsonQuote(s.stop_reason).c_str());
+  std::fprintf(f, "  \"stop_reason\": %s,\n", JsonQuote(Name(s.stop_reason)).c_str());
   if (scene.settle.enabled)
-    std::fprintf(f, "  \"settle_reason\": %s,\n", JsonQuote(s.settle_reason).c_str());
+    std::fprintf(f, "  \"settle_reason\": %s,\n", JsonQuote(Name(s.settle_reason)).c_str());
   std::fprintf(f, "  \"steps\": %ld,\n  \"settle_steps\": %ld,\n", s.steps, s.settle_steps);
   std::fprintf(f, "  \"simulated_time_s\": %.17g,\n", s.simulated_time);
   std::fprintf(f, "  \"settle_time_s\": %.17g,\n", s.settle_time);

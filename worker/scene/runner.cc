@@ -24,6 +24,9 @@ double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).coun
 // body, so it is not worth doing every step.
 constexpr long kEnergyCheckEvery = 10;
 
+// A stage's key in the scene file ("settle", "run"), as the progress lines name it.
+const char* StageKey(Phase p) { return p == Phase::kSettling ? "settle" : "run"; }
+
 // Prints a progress line about every `interval` seconds of wall time, and calls the progress
 // callback about once a second.
 class ProgressMeter {
@@ -35,7 +38,7 @@ class ProgressMeter {
   }
 
   // `t` and `cap` are on the stage's clock; `cap_is_bound`: the stage may end before `cap`.
-  void Maybe(const char* stage, double t, double cap, bool cap_is_bound, const Simulation& sim) {
+  void Maybe(Phase stage, double t, double cap, bool cap_is_bound, const Simulation& sim) {
     if (out_ == nullptr && !callback_) return;
     const Clock::time_point now = Clock::now();
     const bool line_due = out_ != nullptr && Seconds(now - line_.wall) >= interval_;
@@ -57,7 +60,7 @@ class ProgressMeter {
     const double dt_wall = Seconds(now - line_.wall);
     const double steps_per_s = (sim.step() - line_.step) / dt_wall;
     const double sim_per_s = (sim.time() - line_.time) / dt_wall;
-    std::fprintf(out_, "[%s] t=%.4f s", stage, t);
+    std::fprintf(out_, "[%s] t=%.4f s", StageKey(stage), t);
     if (std::isfinite(cap)) {
       const double eta = sim_per_s > 0 ? (cap - t) / sim_per_s : INFINITY;
       std::fprintf(out_, " of %s%g s (%.1f%%) ETA %s%.0f s", cap_is_bound ? "<=" : "", cap,
@@ -268,9 +271,9 @@ Result<std::optional<ResumeState>> LoadResumeState(const std::string& dir) {
   return std::optional<ResumeState>(std::move(*st));
 }
 
-// Runs the settle stage; returns "settled", "max_time" or "cancelled". `point(rest)` is called
+// Runs the settle stage to rest, its time cap or an interruption. `point(rest)` is called
 // after every step (it makes a resume point when one is due).
-Result<std::string> Settle(const Scene& scene, Simulation& sim, ProgressMeter& meter,
+Result<SettleReason> Settle(const Scene& scene, Simulation& sim, ProgressMeter& meter,
                            const RunnerOptions& options, RestDetector& rest,
                            const std::function<Status(const RestDetector&)>& point) {
   const SettleStage& s = scene.settle;
@@ -282,16 +285,16 @@ Result<std::string> Settle(const Scene& scene, Simulation& sim, ProgressMeter& m
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
       const bool at_rest = rest.Update(sim.time(), ke, &bad);
       if (bad) return Unstable(sim.time());
-      if (at_rest && sim.time() >= s.min_time) return std::string("settled");
+      if (at_rest && sim.time() >= s.min_time) return SettleReason::kSettled;
     }
-    meter.Maybe("settle", sim.time(), s.max_time, true, sim);
+    meter.Maybe(Phase::kSettling, sim.time(), s.max_time, true, sim);
     DEM_RETURN_IF_ERROR(point(rest));
     // Last in the step, so that a resume point made on cancelling is one the loop can carry
     // on from exactly.
     if (sim.step() % kEnergyCheckEvery == 0 && options.cancelled && options.cancelled())
-      return std::string("cancelled");
+      return SettleReason::kInterrupted;
   }
-  return std::string("max_time");
+  return SettleReason::kMaxTime;
 }
 
 // Puts the walls' schedules on the engine's clock: run-stage time t is engine time t0 + t.
@@ -321,7 +324,7 @@ Result<ResumePointInfo> ReadResumePoint(const std::string& dir) {
   info.exists = true;
   info.key = s.key;
   info.step = s.step;
-  info.stage = s.stage == 0 ? "settle" : "run";
+  info.stage = s.stage == 0 ? Phase::kSettling : Phase::kRunning;
   return info;
 }
 
@@ -404,7 +407,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   if (scene.settle.enabled && (!resumed || rs.stage == 0)) {
     RestDetector rest(scene.settle.kinetic_energy_per_body, scene.settle.sustain);
     if (resumed) rest.set_since(rs.settle_rest_since);
-    Result<std::string> reason =
+    Result<SettleReason> reason =
         Settle(scene, sim, meter, options, rest, [&](const RestDetector& r) -> Status {
           if (!points.Due()) return Status::Ok();
           rs.stage = 0;
@@ -412,13 +415,14 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
           return save_point();
         });
     if (!reason.ok()) return reason.status();
-    if (*reason == "cancelled") {
+    if (*reason == SettleReason::kInterrupted) {
       if (points.enabled()) {
         rs.stage = 0;
         rs.settle_rest_since = rest.since();
         DEM_RETURN_IF_ERROR(save_point());
       }
-      summary.settle_reason = summary.stop_reason = "cancelled";
+      summary.settle_reason = SettleReason::kInterrupted;
+      summary.stop_reason = StopReason::kInterrupted;
       summary.steps = sim.step();
       summary.neighbor_builds = sim.neighbor_builds();
       summary.final_kinetic_energy = sim.Stats().kinetic_energy;
@@ -432,18 +436,20 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     summary.settle_steps = sim.step();
     summary.settle_time = sim.time();
     if (options.progress != nullptr) {
-      std::fprintf(options.progress, "[settle] %s at t=%.4f s after %ld steps\n", reason->c_str(),
+      std::fprintf(options.progress, "[settle] %s at t=%.4f s after %ld steps\n", Name(*reason),
                    sim.time(), sim.step());
     }
   } else if (resumed) {
-    summary.settle_reason = rs.settle_reason;
+    if (!ParseSettleReason(rs.settle_reason, &summary.settle_reason))
+      return Status::InvalidArgument(options.out_dir + ": the resume point's settle reason \"" +
+                                     rs.settle_reason + "\" is not one of this build's");
     summary.settle_steps = rs.settle_steps;
     summary.settle_time = rs.settle_time;
   }
 
   const RunStage& run = scene.run;
   const double cap = std::isfinite(run.time) ? run.time : run.max_time;
-  const char* cap_reason = std::isfinite(run.time) ? "end_time" : "max_time";
+  const StopReason cap_reason = std::isfinite(run.time) ? StopReason::kEndTime : StopReason::kMaxTime;
   const double rest_after = run.min_time >= 0 ? run.min_time : scene.LastWallEvent();
   RestDetector rest(run.kinetic_energy_per_body, run.sustain);
   double t0 = 0, next_row = 0;
@@ -461,7 +467,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     DEM_RETURN_IF_ERROR(out.WriteSnapshot(0.0, sim));
   }
   rs.stage = 1;
-  rs.settle_reason = summary.settle_reason;
+  rs.settle_reason = Name(summary.settle_reason);
   rs.settle_steps = summary.settle_steps;
   rs.settle_time = summary.settle_time;
   rs.t0 = t0;
@@ -474,8 +480,8 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   };
 
   const double eps = 1e-9 * dt;
-  std::string reason;
-  while (reason.empty()) {
+  std::optional<StopReason> reason;
+  while (!reason) {
     const double t_before = sim.time() - t0;
     if (t_before >= cap - 0.5 * dt) {
       reason = cap_reason;
@@ -505,21 +511,21 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
       const bool at_rest = rest.Update(t, ke, &bad);
       if (bad) return Unstable(t);
-      if (at_rest && t >= rest_after) reason = "at_rest";
+      if (at_rest && t >= rest_after) reason = StopReason::kAtRest;
     }
-    meter.Maybe("run", t, cap, run.at_rest, sim);
-    if (!reason.empty()) break;
+    meter.Maybe(Phase::kRunning, t, cap, run.at_rest, sim);
+    if (reason) break;
     if (points.Due()) DEM_RETURN_IF_ERROR(run_point());
     // Last in the step (see Settle).
     if (options.cancelled && sim.step() % kEnergyCheckEvery == 0 && options.cancelled()) {
-      reason = "cancelled";
+      reason = StopReason::kInterrupted;
       if (points.enabled()) DEM_RETURN_IF_ERROR(run_point());
     }
   }
 
   // (Cancelled, the files are finished as they stand too: a resumed run overwrites them.)
   const double t_end = sim.time() - t0;
-  summary.stop_reason = reason;
+  summary.stop_reason = *reason;
   summary.steps = sim.step();
   summary.simulated_time = t_end;
   if (out.last_snapshot_time() < t_end) DEM_RETURN_IF_ERROR(out.WriteSnapshot(t_end, sim));
@@ -531,11 +537,11 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   summary.neighbor_builds = sim.neighbor_builds();
   summary.wall_time = points.wall_time();
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
-  if (reason != "cancelled") points.RemoveAll();
+  if (*reason != StopReason::kInterrupted) points.RemoveAll();
   if (options.progress != nullptr) {
     std::fprintf(options.progress,
                  "[run] done: %s at t=%.4f s, %ld steps, %d snapshots, %.1f s wall time\n",
-                 reason.c_str(), t_end, summary.steps, summary.snapshots, summary.wall_time);
+                 Name(*reason), t_end, summary.steps, summary.snapshots, summary.wall_time);
     const StepTimes st = sim.step_times();
     if (st.total() > 0)
       std::fprintf(options.progress,

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "model/states.h"
 #include "model/status.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
@@ -30,7 +31,7 @@ namespace dem::scene {
 
 // Where a run stands, for callers that report progress elsewhere (the service's worker).
 struct RunProgress {
-  const char* stage = "";      // "settle" or "run"
+  Phase stage = Phase::kSettling;  // kSettling or kRunning
   long step = 0;               // engine steps so far, both stages
   double time = 0;             // s on the stage's clock
   double cap = 0;              // s, the stage's time limit (it may end sooner at rest)
@@ -46,7 +47,7 @@ struct RunnerOptions {
   std::function<Status(double t, const Simulation& sim, const StepStats& stats)> on_row;
   // Called about once a second of wall time during both stages.
   std::function<void(const RunProgress&)> on_progress;
-  // Polled every few steps of both stages; true ends the run with stop reason "cancelled".
+  // Polled every few steps of both stages; true ends the run with StopReason::kInterrupted.
   std::function<bool()> cancelled;
 
   // Resume points, so that a long run stopped by a crash, a restart or a cancel loses at most
@@ -68,8 +69,8 @@ struct RunnerOptions {
 };
 
 struct RunSummary {
-  std::string stop_reason;    // "end_time", "at_rest", "max_time" or "cancelled"
-  std::string settle_reason;  // "settled", "max_time" or "" without a settle stage
+  StopReason stop_reason = StopReason::kMaxTime;
+  SettleReason settle_reason = SettleReason::kNone;  // kNone without a settle stage
   long steps = 0;             // all steps, settling included
   long settle_steps = 0;
   double settle_time = 0;     // s of simulated time spent settling
@@ -96,7 +97,7 @@ struct ResumePointInfo {
   bool exists = false;
   std::string key;
   long step = 0;
-  std::string stage;   // "settle" or "run"
+  Phase stage = Phase::kSettling;  // kSettling or kRunning
 };
 Result<ResumePointInfo> ReadResumePoint(const std::string& dir);
 

@@ -319,14 +319,14 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   if (Result<scene::ResumePointInfo> point = scene::ReadResumePoint(dir.string());
       point.ok() && point->exists) {
     spdlog::info("case {}: {} holds a resume point at step {} ({})", lease.case_id(),
-                 dir.string(), point->step, point->stage);
+                 dir.string(), point->step, Name(point->stage));
   } else {
     fs::remove_all(dir, ec);
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
     progress_ = v1::Progress();
-    progress_.set_phase("starting");
+    progress_.set_phase(Name(Phase::kStarting));
     case_done_ = false;
   }
   cancel_ = false;
@@ -344,10 +344,10 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   ro.progress = nullptr;
   ro.cancelled = [&] { return cancel_ || lost_ || Stopping(); };
   ro.on_progress = [&](const scene::RunProgress& p) {
-    const bool run = std::string(p.stage) == "run";
+    const bool run = p.stage == Phase::kRunning;
     const double done = run ? settle_cap + p.time : p.time;
     std::lock_guard<std::mutex> lock(mu_);
-    progress_.set_phase(run ? "running" : "settling");
+    progress_.set_phase(Name(run ? Phase::kRunning : Phase::kSettling));
     progress_.set_step(p.step);
     progress_.set_sim_time_s(p.time);
     progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
@@ -369,7 +369,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
                  r->resumed_at_step);
   {
     std::lock_guard<std::mutex> lock(mu_);
-    progress_.set_phase("uploading");
+    progress_.set_phase(Name(Phase::kUploading));
     progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
   }
 
@@ -397,7 +397,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   } else if (!r.ok()) {
     spdlog::error("case {} failed: {}", lease.case_id(), r.status().message());
     fail(r.status().message(), r.status().code() == Status::Code::kInvalidArgument);
-  } else if (r->stop_reason == "cancelled") {
+  } else if (r->stop_reason == StopReason::kInterrupted) {
     if (cancel_) {
       spdlog::info("case {}: stopped on request", lease.case_id());
       fail("cancelled", false);
@@ -424,7 +424,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     if (s.ok()) {
       spdlog::info("case {} done in {:.1f} s: runout {:.3f} m ({})", lease.case_id(),
                    std::chrono::duration<double>(Clock::now() - started).count(),
-                   r->scalars.at("runout_m"), r->stop_reason);
+                   r->scalars.at("runout_m"), Name(r->stop_reason));
     } else if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
       spdlog::warn("case {}: {}; result dropped", lease.case_id(), s.error_message());
     } else {
@@ -440,7 +440,8 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   cv_.notify_all();
   heartbeat.join();
   // Handed back while stopping: keep the resume point for when this worker comes back.
-  const bool handed_back = r.ok() && r->stop_reason == "cancelled" && !cancel_ && !lost_;
+  const bool handed_back =
+      r.ok() && r->stop_reason == StopReason::kInterrupted && !cancel_ && !lost_;
   if (!handed_back || o_.resume_every_s <= 0) fs::remove_all(dir, ec);
 }
 

@@ -22,8 +22,8 @@ void SetFit(const analysis::FlankFit& f, v1::FlankFit* p) {
 
 v1::DepositResult ToProto(const scenario::CaseSpec& spec, const scenario::CaseResult& r) {
   v1::DepositResult p;
-  p.set_stop_reason(r.stop_reason);
-  p.set_settle_reason(r.settle_reason);
+  p.set_stop_reason(Name(r.stop_reason));
+  p.set_settle_reason(Name(r.settle_reason));
   // The scalars by the one table (model/result_scalars.h): each into the map, and into the
   // message's own field of that name where there is one (runout_m, ... kept for the API's
   // users since v1).
