@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "dem/v1/job_service.grpc.pb.h"
+#include "model/flags.h"
 
 namespace dem::cli {
 
@@ -26,27 +27,6 @@ enum Exit {
   kError = 7,          // anything else
 };
 
-// Flags of one command: "--name value", "--name=value", boolean "--name", and positionals
-// (everything after "--" is a positional).
-class Args {
- public:
-  // `booleans`: flags that take no value.
-  Args(const std::vector<std::string>& argv, const std::vector<std::string>& booleans);
-  bool Has(const std::string& name) const { return values_.count(name) > 0; }
-  std::string Get(const std::string& name, const std::string& fallback = "") const;
-  std::vector<std::string> GetAll(const std::string& name) const;
-  const std::vector<std::string>& positional() const { return positional_; }
-  // Flags given that are not in `known` (with the booleans); "" when all are known.
-  std::string Unknown(const std::vector<std::string>& known) const;
-  const std::string& error() const { return error_; }
-
- private:
-  std::multimap<std::string, std::string> values_;
-  std::vector<std::string> positional_;
-  std::vector<std::string> booleans_;
-  std::string error_;
-};
-
 struct Connection {
   std::string server;
   std::string token;
@@ -58,19 +38,14 @@ struct Connection {
 
 // The connection flags every command accepts.
 extern const std::vector<std::string> kConnectionFlags;
+// A flag given that is neither in `known`, a boolean of `a`, nor a connection flag; "" if none.
+std::string UnknownFlag(const Args& a, std::vector<std::string> known);
 // Opens the channel from --server/--token/--tls-ca or the environment; "" or an error.
 std::string Connect(const Args& a, Connection* c);
 
 // Prints "demctl: <what>: <message>" and returns the exit code for a failed RPC.
 int RpcError(const std::string& what, const grpc::Status& s, const Connection& c);
 int UsageError(const std::string& command, const std::string& msg, const char* usage);
-
-// Parsers that name the flag in their error.
-bool ParseDouble(const std::string& flag, const std::string& v, double* out, std::string* err);
-bool ParseDoubles(const std::string& flag, const std::string& v, std::vector<double>* out,
-                  std::string* err);
-bool ParseInt(const std::string& flag, const std::string& v, long lo, long hi, long* out,
-              std::string* err);
 
 }  // namespace dem::cli
 

@@ -74,7 +74,7 @@ int Begin(const std::vector<std::string>& argv, const char* name, const char* us
   *a = Args(argv, booleans);
   if (a->Has("help")) return std::fputs(usage, stdout), kOk;
   if (!a->error().empty()) return UsageError(name, a->error(), usage);
-  if (std::string u = a->Unknown(known); !u.empty())
+  if (std::string u = UnknownFlag(*a, known); !u.empty())
     return UsageError(name, "unknown option " + u, usage);
   if (a->positional().size() != positionals)
     return UsageError(name, positionals == 1 ? "expects one ID (c-N or s-N)" : "expects no arguments",

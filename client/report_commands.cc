@@ -39,7 +39,7 @@ int Prepare(const std::vector<std::string>& argv, const char* name, const char* 
   *a = Args(argv, {});
   if (a->Has("help")) return std::fputs(usage, stdout), kOk;
   if (!a->error().empty()) return UsageError(name, a->error(), usage);
-  if (std::string u = a->Unknown(known); !u.empty())
+  if (std::string u = UnknownFlag(*a, known); !u.empty())
     return UsageError(name, "unknown option " + u, usage);
   if (a->positional().size() != 1) return UsageError(name, "expects one ID", usage);
   if (!a->Has("out")) return UsageError(name, "--out is required", usage);

@@ -85,7 +85,7 @@ int Submit(const std::vector<std::string>& argv) {
   std::string err = a.error();
   if (err.empty()) {
     const std::string unknown =
-        a.Unknown({"slope", "stone", "replicate", "preset", "seed", "set", "key"});
+        UnknownFlag(a, {"slope", "stone", "replicate", "preset", "seed", "set", "key"});
     if (!unknown.empty()) err = "unknown option " + unknown;
   }
   if (err.empty() && !a.positional().empty()) err = "unexpected argument " + a.positional()[0];
@@ -129,7 +129,7 @@ int SubmitSweep(const std::vector<std::string>& argv) {
   if (a.Has("help")) return std::fputs(kSweepUsage, stdout), kOk;
   std::string err = a.error();
   if (err.empty()) {
-    const std::string unknown = a.Unknown(
+    const std::string unknown = UnknownFlag(a,
         {"slopes", "stones", "replicates", "name", "label", "preset", "seed", "set", "key"});
     if (!unknown.empty()) err = "unknown option " + unknown;
   }

@@ -5,7 +5,8 @@
 add_library(dem_model STATIC ${CMAKE_CURRENT_SOURCE_DIR}/status.cc ${CMAKE_CURRENT_SOURCE_DIR}/xml.cc
             ${CMAKE_CURRENT_SOURCE_DIR}/result_scalars.cc ${CMAKE_CURRENT_SOURCE_DIR}/text.cc
             ${CMAKE_CURRENT_SOURCE_DIR}/flume_params.cc ${CMAKE_CURRENT_SOURCE_DIR}/case_spec.cc
-            ${CMAKE_CURRENT_SOURCE_DIR}/states.cc ${CMAKE_CURRENT_SOURCE_DIR}/queue_policy.cc)
+            ${CMAKE_CURRENT_SOURCE_DIR}/states.cc ${CMAKE_CURRENT_SOURCE_DIR}/queue_policy.cc
+            ${CMAKE_CURRENT_SOURCE_DIR}/flags.cc)
 
 # The API's case message as the model's CaseSpec (demd and the worker); needs the generated
 # messages, so it is apart from dem_model, which the engine links.

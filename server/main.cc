@@ -18,6 +18,7 @@
 #include <sstream>
 #include <thread>
 
+#include "model/flags.h"
 #include "server/backend.h"
 #include "server/convert.h"
 #include "server/job_service.h"
@@ -82,46 +83,42 @@ bool ReadFile(const std::string& path, std::string* out) {
 
 // Returns "" or an error message.
 std::string ParseFlags(int argc, char** argv, Flags* f, bool* help) {
-  for (int i = 1; i < argc; ++i) {
-    const std::string a = argv[i];
-    if (a == "-h" || a == "--help") {
-      *help = true;
-      return "";
-    }
-    static const char* const kFlags[] = {
-        "--listen", "--data", "--local-workers", "--worker-threads", "--worker-binary",
-        "--tokens", "--tls-cert", "--tls-key", "--lease-seconds", "--max-attempts", "--log-level"};
-    if (std::find(std::begin(kFlags), std::end(kFlags), a) == std::end(kFlags))
-      return (a.rfind("-", 0) == 0 ? "unknown option " : "unexpected argument ") + a;
-    if (i + 1 >= argc) return a + " needs a value";
-    const std::string v = argv[++i];
-    auto to_int = [&](int lo, int* out) -> std::string {
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (*end != '\0' || n < lo || n > 1000000)
-        return a + " = \"" + v + "\": expected an integer >= " + std::to_string(lo);
-      *out = static_cast<int>(n);
-      return "";
-    };
-    std::string err;
-    if (a == "--listen") f->listen = v;
-    else if (a == "--data") f->data = v;
-    else if (a == "--local-workers") err = to_int(0, &f->local_workers);
-    else if (a == "--worker-threads") err = to_int(0, &f->worker_threads);
-    else if (a == "--worker-binary") f->worker_binary = v;
-    else if (a == "--tokens") f->tokens_file = v;
-    else if (a == "--tls-cert") f->tls_cert = v;
-    else if (a == "--tls-key") f->tls_key = v;
-    else if (a == "--max-attempts") err = to_int(1, &f->max_attempts);
-    else if (a == "--log-level") f->log_level = v;
-    else if (a == "--lease-seconds") {
-      char* end = nullptr;
-      f->lease_seconds = std::strtod(v.c_str(), &end);
-      if (*end != '\0' || !(f->lease_seconds >= 1 && f->lease_seconds <= 3600))
-        err = "--lease-seconds = \"" + v + "\": expected seconds in [1, 3600]";
-    }
-    if (!err.empty()) return err;
+  const dem::Args a(std::vector<std::string>(argv + 1, argv + argc), {});
+  const std::vector<std::string>& pos = a.positional();
+  if (a.Has("help") || std::find(pos.begin(), pos.end(), "-h") != pos.end()) {
+    *help = true;
+    return "";
   }
+  if (!a.error().empty()) return a.error();
+  if (std::string u = a.Unknown({"listen", "data", "local-workers", "worker-threads",
+                                 "worker-binary", "tokens", "tls-cert", "tls-key",
+                                 "lease-seconds", "max-attempts", "log-level"});
+      !u.empty())
+    return "unknown option " + u;
+  if (!pos.empty()) return "unexpected argument " + pos[0];
+  f->listen = a.Get("listen", f->listen);
+  f->data = a.Get("data", f->data);
+  f->worker_binary = a.Get("worker-binary", f->worker_binary);
+  f->tokens_file = a.Get("tokens", f->tokens_file);
+  f->tls_cert = a.Get("tls-cert", f->tls_cert);
+  f->tls_key = a.Get("tls-key", f->tls_key);
+  f->log_level = a.Get("log-level", f->log_level);
+  std::string err;
+  auto count = [&](const char* name, long lo, int* out) {
+    long n = *out;
+    const std::string flag = std::string("--") + name;
+    if (a.Has(name) && !dem::ParseInt(flag, a.Get(name), lo, 1000000, &n, &err)) return false;
+    *out = static_cast<int>(n);
+    return true;
+  };
+  if (!count("local-workers", 0, &f->local_workers) ||
+      !count("worker-threads", 0, &f->worker_threads) ||
+      !count("max-attempts", 1, &f->max_attempts))
+    return err;
+  if (a.Has("lease-seconds") &&
+      !dem::ParseNumberIn("--lease-seconds", a.Get("lease-seconds"), 1, 3600, &f->lease_seconds,
+                          &err))
+    return err;
   if (f->tls_cert.empty() != f->tls_key.empty()) return "--tls-cert and --tls-key go together";
   return "";
 }

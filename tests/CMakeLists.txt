@@ -30,6 +30,7 @@ add_subdirectory(bench)
 file(GLOB MODEL_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/model/*_test.cc)
 add_executable(model_tests ${MODEL_TEST_SOURCES})
 target_link_libraries(model_tests PRIVATE dem_model GTest::gtest_main)
+target_compile_options(model_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(model_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 60)
 
 # demd's store, validation and tokens (no engine).

@@ -14,6 +14,7 @@
 #include <string_view>
 #include <vector>
 
+#include "model/flags.h"
 #include "worker/scenario/case_runner.h"
 #include "worker/scenario/case_file.h"
 #include "worker/scenario/flume.h"
@@ -90,23 +91,6 @@ int UsageError(const std::string& message, const char* usage) {
   return kExitBadInput;
 }
 
-// A flag with a value, as `--name VALUE` (the next argument, consumed) or `--name=VALUE`.
-enum class Flag { kOther, kMissing, kValue };
-Flag FlagValue(const std::vector<std::string>& args, size_t* i, std::string_view name,
-               std::string* value) {
-  const std::string& a = args[*i];
-  if (a == name) {
-    if (*i + 1 >= args.size()) return Flag::kMissing;
-    *value = args[++*i];
-    return Flag::kValue;
-  }
-  if (a.size() > name.size() && a.compare(0, name.size(), name) == 0 && a[name.size()] == '=') {
-    *value = a.substr(name.size() + 1);
-    return Flag::kValue;
-  }
-  return Flag::kOther;
-}
-
 // Set by SIGINT/SIGTERM: the run stops at its next check and keeps a resume point.
 volatile std::sig_atomic_t g_interrupted = 0;
 extern "C" void OnInterrupt(int) { g_interrupted = 1; }
@@ -174,42 +158,32 @@ int RunCaseFile(const std::string& path, const std::string& text, const RunFlags
 int RunCommand(const std::vector<std::string>& args) {
   std::string scene_path;
   RunFlags f;
-  std::string& out_dir = f.out_dir;
-  int& threads = f.threads;
-  std::string v;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-h" || a == "--help") {
-      std::fputs(kRunUsage, stdout);
-      return kExitOk;
-    } else if (Flag fl = FlagValue(args, &i, "--out", &v); fl != Flag::kOther) {
-      if (fl == Flag::kMissing) return UsageError("--out needs a directory", kRunUsage);
-      out_dir = v;
-    } else if ((fl = FlagValue(args, &i, "--threads", &v)) != Flag::kOther) {
-      if (fl == Flag::kMissing) return UsageError("--threads needs a number", kRunUsage);
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 0 || n > 1024)
-        return UsageError("--threads must be an integer in [0, 1024], got '" + v + "'", kRunUsage);
-      threads = static_cast<int>(n);
-    } else if ((fl = FlagValue(args, &i, "--resume-every", &v)) != Flag::kOther) {
-      if (fl == Flag::kMissing)
-        return UsageError("--resume-every needs a number of seconds", kRunUsage);
-      char* end = nullptr;
-      const double s = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !(s >= 0) || !std::isfinite(s))
-        return UsageError("--resume-every must be seconds >= 0, got '" + v + "'", kRunUsage);
-      f.resume_every = s;
-    } else if (a == "--fresh") {
-      f.fresh = true;
-    } else if (!a.empty() && a[0] == '-') {
-      return UsageError("unknown option '" + a + "'", kRunUsage);
-    } else if (scene_path.empty()) {
-      scene_path = a;
-    } else {
-      return UsageError("unexpected argument '" + a + "' (one scene file only)", kRunUsage);
-    }
+  const dem::Args a(args, {"fresh"});
+  std::vector<std::string> pos = a.positional();
+  if (a.Has("help") || std::find(pos.begin(), pos.end(), "-h") != pos.end()) {
+    std::fputs(kRunUsage, stdout);
+    return kExitOk;
   }
+  if (!a.error().empty()) return UsageError(a.error(), kRunUsage);
+  if (std::string u = a.Unknown({"out", "threads", "resume-every"}); !u.empty())
+    return UsageError("unknown option '" + u + "'", kRunUsage);
+  if (pos.size() > 1)
+    return UsageError("unexpected argument '" + pos[1] + "' (one scene file only)", kRunUsage);
+  if (!pos.empty()) scene_path = pos[0];
+  f.out_dir = a.Get("out");
+  f.fresh = a.Has("fresh");
+  std::string err;
+  long n = 0;
+  if (a.Has("threads")) {
+    if (!dem::ParseInt("--threads", a.Get("threads"), 0, 1024, &n, &err))
+      return UsageError(err, kRunUsage);
+    f.threads = static_cast<int>(n);
+  }
+  if (a.Has("resume-every") && !dem::ParseNumberIn("--resume-every", a.Get("resume-every"), 0,
+                                                    1e9, &f.resume_every, &err))
+    return UsageError(err, kRunUsage);
+  const std::string& out_dir = f.out_dir;
+  const int threads = f.threads;
   if (scene_path.empty()) return UsageError("missing SCENE.json", kRunUsage);
   if (out_dir.empty()) return UsageError("missing --out DIR", kRunUsage);
 
@@ -258,19 +232,20 @@ int RunCommand(const std::vector<std::string>& args) {
 
 int PresetsCommand(const std::vector<std::string>& args) {
   dem::scenario::CaseSpec c;
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-h" || a == "--help") {
-      std::fputs(kPresetsUsage, stdout);
-      return kExitOk;
-    }
-    double* target = a == "--slope" ? &c.slope_deg : a == "--stone" ? &c.stone_pct : nullptr;
-    if (target == nullptr) return UsageError("unknown option '" + a + "'", kPresetsUsage);
-    if (i + 1 >= args.size()) return UsageError(a + " needs a number", kPresetsUsage);
-    char* end = nullptr;
-    *target = std::strtod(args[++i].c_str(), &end);
-    if (*end != '\0') return UsageError(a + " needs a number, got '" + args[i] + "'", kPresetsUsage);
+  const dem::Args a(args, {});
+  const std::vector<std::string>& pos = a.positional();
+  if (a.Has("help") || std::find(pos.begin(), pos.end(), "-h") != pos.end()) {
+    std::fputs(kPresetsUsage, stdout);
+    return kExitOk;
   }
+  if (!a.error().empty()) return UsageError(a.error(), kPresetsUsage);
+  if (std::string u = a.Unknown({"slope", "stone"}); !u.empty())
+    return UsageError("unknown option '" + u + "'", kPresetsUsage);
+  if (!pos.empty()) return UsageError("unexpected argument '" + pos[0] + "'", kPresetsUsage);
+  std::string err;
+  if ((a.Has("slope") && !dem::ParseDouble("--slope", a.Get("slope"), &c.slope_deg, &err)) ||
+      (a.Has("stone") && !dem::ParseDouble("--stone", a.Get("stone"), &c.stone_pct, &err)))
+    return UsageError(err, kPresetsUsage);
   for (const dem::scenario::Preset& p : dem::scenario::Presets()) {
     c.preset = p.name;
     std::printf("%s: %s\n", p.name.c_str(), p.summary.c_str());

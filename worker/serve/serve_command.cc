@@ -3,12 +3,14 @@
 #include <signal.h>
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 
+#include "model/flags.h"
 #include "worker/serve/agent.h"
 
 namespace dem::serve {
@@ -58,46 +60,36 @@ int ServeCommand(const std::vector<std::string>& args) {
     std::fprintf(stderr, "dem-worker serve: %s\n\n%s", msg.c_str(), kServeUsage);
     return 2;
   };
-  for (size_t i = 0; i < args.size(); ++i) {
-    const std::string& a = args[i];
-    if (a == "-h" || a == "--help") {
-      std::fputs(kServeUsage, stdout);
-      return 0;
-    }
-    if (i + 1 >= args.size()) return bad(a.rfind("--", 0) == 0 ? a + " needs a value"
-                                                             : "unexpected argument " + a);
-    const std::string v = args[++i];
-    auto number = [&](int* out) -> bool {
-      char* end = nullptr;
-      const long n = std::strtol(v.c_str(), &end, 10);
-      if (v.empty() || *end != '\0' || n < 0 || n > 1024) return false;
-      *out = static_cast<int>(n);
-      return true;
-    };
-    if (a == "--server") {
-      o.server = v;
-    } else if (a == "--threads") {
-      if (!number(&o.threads)) return bad("--threads must be an integer in [0, 1024], got '" + v + "'");
-    } else if (a == "--max-cases") {
-      if (!number(&o.max_cases)) return bad("--max-cases must be an integer in [0, 1024], got '" + v + "'");
-    } else if (a == "--id") {
-      o.worker_id = v;
-    } else if (a == "--work") {
-      o.work_dir = v;
-    } else if (a == "--resume-every") {
-      char* end = nullptr;
-      const double s = std::strtod(v.c_str(), &end);
-      if (v.empty() || *end != '\0' || !(s >= 0) || !std::isfinite(s))
-        return bad("--resume-every must be seconds >= 0, got '" + v + "'");
-      o.resume_every_s = s;
-    } else if (a == "--tls-ca") {
-      o.tls_ca = v;
-    } else if (a == "--token-file") {
-      token_file = v;
-    } else {
-      return bad("unknown option " + a);
-    }
+  const Args a(args, {});
+  const std::vector<std::string>& pos = a.positional();
+  if (a.Has("help") || std::find(pos.begin(), pos.end(), "-h") != pos.end()) {
+    std::fputs(kServeUsage, stdout);
+    return 0;
   }
+  if (!a.error().empty()) return bad(a.error());
+  if (std::string u = a.Unknown({"server", "threads", "max-cases", "id", "work", "resume-every",
+                                 "tls-ca", "token-file"});
+      !u.empty())
+    return bad("unknown option " + u);
+  if (!pos.empty()) return bad("unexpected argument " + pos[0]);
+  o.server = a.Get("server", o.server);
+  o.worker_id = a.Get("id", o.worker_id);
+  o.work_dir = a.Get("work", o.work_dir);
+  o.tls_ca = a.Get("tls-ca", o.tls_ca);
+  token_file = a.Get("token-file", token_file);
+  std::string err;
+  long n = 0;
+  if (a.Has("threads")) {
+    if (!ParseInt("--threads", a.Get("threads"), 0, 1024, &n, &err)) return bad(err);
+    o.threads = static_cast<int>(n);
+  }
+  if (a.Has("max-cases")) {
+    if (!ParseInt("--max-cases", a.Get("max-cases"), 0, 1000000000, &n, &err)) return bad(err);
+    o.max_cases = static_cast<int>(n);
+  }
+  if (a.Has("resume-every") && !ParseNumberIn("--resume-every", a.Get("resume-every"), 0, 1e9,
+                                               &o.resume_every_s, &err))
+    return bad(err);
   if (!token_file.empty()) {
     std::ifstream in(token_file);
     if (!in || !std::getline(in, o.token) || o.token.empty())
