@@ -12,6 +12,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <optional>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -22,6 +23,7 @@
 #include "server/backend.h"
 #include "server/convert.h"
 #include "server/job_service.h"
+#include "server/lease_reaper.h"
 #include "server/local_workers.h"
 #include "server/sqlite_job_store.h"
 #include "server/worker_service.h"
@@ -123,6 +125,65 @@ std::string ParseFlags(int argc, char** argv, Flags* f, bool* help) {
   return "";
 }
 
+// One demd per data folder: a second one would hand out the same leases. Holds the locks
+// (their descriptors stay open) until the process ends; "" or why it cannot.
+std::string LockDataFolder(const std::string& data) {
+  namespace fs = std::filesystem;
+  const std::string lock_path = (fs::path(data) / "demd.lock").string();
+  // Close-on-exec: local workers must not inherit the lock, or a demd restarted right after
+  // a SIGKILL finds it held by workers still handing back their cases.
+  const int lock_fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (lock_fd < 0 || flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
+    return data + " is in use by another demd (" + lock_path + " is locked)";
+  // The folder itself is locked too: a deleted demd.lock let a second demd lock a new file of
+  // that name and serve the same data (demd.lock stays for demds of earlier releases).
+  const int dir_fd = open(data.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dir_fd < 0 || flock(dir_fd, LOCK_EX | LOCK_NB) != 0)
+    return data + " is in use by another demd (the folder is locked)";
+  return "";
+}
+
+// The token table from --tokens FILE or $DEMD_TOKENS (commas for newlines); an empty table
+// without either.
+dem::Result<dem::server::TokenTable> LoadTokens(const Flags& flags) {
+  std::string text, source;
+  if (!flags.tokens_file.empty()) {
+    if (!ReadFile(flags.tokens_file, &text))
+      return dem::Status::InvalidArgument("--tokens " + flags.tokens_file + ": cannot read");
+    source = flags.tokens_file;
+  } else if (const char* env = std::getenv("DEMD_TOKENS")) {
+    text = env;
+    for (char& c : text)
+      if (c == ',') c = '\n';
+    source = "DEMD_TOKENS";
+  }
+  if (source.empty()) return dem::server::TokenTable();
+  return dem::server::TokenTable::Parse(text, source);
+}
+
+// TLS from --tls-cert and --tls-key, or plaintext.
+dem::Result<std::shared_ptr<grpc::ServerCredentials>> ServerCredentials(const Flags& flags) {
+  if (flags.tls_cert.empty()) return grpc::InsecureServerCredentials();
+  grpc::SslServerCredentialsOptions ssl;
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  if (!ReadFile(flags.tls_key, &pair.private_key))
+    return dem::Status::InvalidArgument("--tls-key " + flags.tls_key + ": cannot read");
+  if (!ReadFile(flags.tls_cert, &pair.cert_chain))
+    return dem::Status::InvalidArgument("--tls-cert " + flags.tls_cert + ": cannot read");
+  ssl.pem_key_cert_pairs.push_back(pair);
+  return grpc::SslServerCredentials(ssl);
+}
+
+// A worker token for the local workers when tokens are on: 24 random hex digits.
+std::string RandomToken() {
+  std::ifstream urandom("/dev/urandom", std::ios::binary);
+  unsigned char raw[24];
+  urandom.read(reinterpret_cast<char*>(raw), sizeof raw);
+  std::string token;
+  for (unsigned char c : raw) token += "0123456789abcdef"[c & 15];
+  return token;
+}
+
 std::string Hostname() {
   char buf[256] = {0};
   gethostname(buf, sizeof buf - 1);
@@ -159,36 +220,11 @@ int main(int argc, char** argv) {
   std::error_code ec;
   fs::create_directories(fs::path(flags.data) / "artifacts", ec);
   if (ec) return Die(flags.data + ": cannot create: " + ec.message(), 2);
-  // One demd per data directory: a second one would hand out the same leases.
-  const std::string lock_path = (fs::path(flags.data) / "demd.lock").string();
-  // Close-on-exec: local workers must not inherit the lock, or a demd restarted right after
-  // a SIGKILL finds it held by workers still handing back their cases.
-  const int lock_fd = open(lock_path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
-  if (lock_fd < 0 || flock(lock_fd, LOCK_EX | LOCK_NB) != 0)
-    return Die(flags.data + " is in use by another demd (" + lock_path + " is locked)", 2);
-  // The folder itself is locked too: a deleted demd.lock let a second demd lock a new file of
-  // that name and serve the same data (demd.lock stays for demds of earlier releases).
-  const int dir_fd = open(flags.data.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
-  if (dir_fd < 0 || flock(dir_fd, LOCK_EX | LOCK_NB) != 0)
-    return Die(flags.data + " is in use by another demd (the folder is locked)", 2);
+  if (std::string err = LockDataFolder(flags.data); !err.empty()) return Die(err, 2);
 
-  TokenTable tokens;
-  std::string token_text, token_source;
-  if (!flags.tokens_file.empty()) {
-    if (!ReadFile(flags.tokens_file, &token_text))
-      return Die("--tokens " + flags.tokens_file + ": cannot read", 2);
-    token_source = flags.tokens_file;
-  } else if (const char* env = std::getenv("DEMD_TOKENS")) {
-    token_text = env;
-    for (char& c : token_text)
-      if (c == ',') c = '\n';
-    token_source = "DEMD_TOKENS";
-  }
-  if (!token_source.empty()) {
-    dem::Result<TokenTable> parsed = TokenTable::Parse(token_text, token_source);
-    if (!parsed.ok()) return Die(parsed.status().message(), 2);
-    tokens = *parsed;
-  }
+  dem::Result<TokenTable> loaded = LoadTokens(flags);
+  if (!loaded.ok()) return Die(loaded.status().message(), 2);
+  TokenTable tokens = std::move(*loaded);
 
   const std::string db_path = (fs::path(flags.data) / "demd.sqlite").string();
   dem::Result<std::unique_ptr<SqliteJobStore>> store = SqliteJobStore::Open(db_path);
@@ -207,10 +243,7 @@ int main(int argc, char** argv) {
   // Local workers need a worker token when tokens are on: make one for them.
   std::string local_token;
   if (!tokens.empty() && flags.local_workers > 0) {
-    std::ifstream urandom("/dev/urandom", std::ios::binary);
-    unsigned char raw[24];
-    urandom.read(reinterpret_cast<char*>(raw), sizeof raw);
-    for (unsigned char c : raw) local_token += "0123456789abcdef"[c & 15];
+    local_token = RandomToken();
     tokens.Add(Role::kWorker, local_token);
   }
 
@@ -219,19 +252,10 @@ int main(int argc, char** argv) {
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  std::shared_ptr<grpc::ServerCredentials> creds = grpc::InsecureServerCredentials();
-  if (!flags.tls_cert.empty()) {
-    grpc::SslServerCredentialsOptions ssl;
-    grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
-    if (!ReadFile(flags.tls_key, &pair.private_key))
-      return Die("--tls-key " + flags.tls_key + ": cannot read", 2);
-    if (!ReadFile(flags.tls_cert, &pair.cert_chain))
-      return Die("--tls-cert " + flags.tls_cert + ": cannot read", 2);
-    ssl.pem_key_cert_pairs.push_back(pair);
-    creds = grpc::SslServerCredentials(ssl);
-  }
+  dem::Result<std::shared_ptr<grpc::ServerCredentials>> creds = ServerCredentials(flags);
+  if (!creds.ok()) return Die(creds.status().message(), 2);
   int port = 0;
-  builder.AddListeningPort(flags.listen, creds, &port);
+  builder.AddListeningPort(flags.listen, *creds, &port);
   builder.SetMaxReceiveMessageSize(16 << 20);
   builder.RegisterService(&jobs);
   builder.RegisterService(&workers);
@@ -246,24 +270,7 @@ int main(int argc, char** argv) {
                tokens.empty() ? "no tokens: every call allowed" : "tokens required");
 
   // Expired leases go back to the queue.
-  std::atomic<bool> stopping{false};
-  std::thread reaper([&] {
-    while (!stopping) {
-      dem::Result<std::vector<CaseRecord>> expired =
-          backend.store->ExpireLeases(backend.now_ms(), backend.options.max_attempts);
-      if (!expired.ok()) {
-        spdlog::error("expiring leases: {}", expired.status().message());
-      } else {
-        for (const CaseRecord& c : *expired) {
-          spdlog::warn("case {} {}: {}", CaseId(c.id), Name(c.state), c.error);
-          hub.Notify(c.id, c.sweep_id);
-        }
-        if (!expired->empty()) backend.work.Notify();
-      }
-      for (int i = 0; i < 10 && !stopping; ++i)
-        std::this_thread::sleep_for(std::chrono::milliseconds(100));
-    }
-  });
+  std::optional<LeaseReaper> reaper(std::in_place, &backend);
 
   LocalWorkerOptions lw;
   lw.binary = flags.worker_binary.empty() ? DefaultWorkerBinary() : flags.worker_binary;
@@ -289,8 +296,7 @@ int main(int argc, char** argv) {
   local.Stop(std::chrono::seconds(15));  // they hand their cases back first
   hub.Shutdown();
   server->Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(5));
-  stopping = true;
-  reaper.join();
+  reaper.reset();
   spdlog::info("stopped");
   return 0;
 }
