@@ -268,42 +268,11 @@ int Watch(const std::vector<std::string>& argv) {
   return Follow(c, a.positional()[0]);
 }
 
-int Results(const std::vector<std::string>& argv) {
-  Args a({}, {});
-  Connection c;
-  if (int rc = Begin(argv, "results", kResultsUsage, {"json", "csv"}, {}, 1, &a, &c); rc >= 0)
-    return rc;
-  const std::string id = a.positional()[0];
-  const bool json = a.Has("json"), csv = a.Has("csv");
-  if (json && csv) return UsageError("results", "--json and --csv exclude each other", kResultsUsage);
-  std::vector<std::string> ids;
-  std::vector<v1::Case> cases;
-  if (IsSweep(id)) {
-    v1::GetSweepRequest sreq;
-    sreq.set_id(id);
-    v1::Sweep sw;
-    grpc::Status s = c.jobs->GetSweep(c.Context().get(), sreq, &sw);
-    if (!s.ok()) return RpcError("results " + id, s, c);
-    s = SweepCases(c, id, &cases);
-    if (!s.ok()) return RpcError("results " + id, s, c);
-  } else {
-    v1::GetCaseRequest creq;
-    creq.set_id(id);
-    v1::Case k;
-    const grpc::Status s = c.jobs->GetCase(c.Context().get(), creq, &k);
-    if (!s.ok()) return RpcError("results " + id, s, c);
-    if (k.state() != v1::JOB_STATE_SUCCEEDED && !csv) {
-      std::fprintf(stderr, "demctl: results %s: the case is %s%s\n", id.c_str(),
-                   StateName(k.state()).c_str(), k.error().empty() ? "" : (": " + k.error()).c_str());
-      return k.state() == v1::JOB_STATE_FAILED || k.state() == v1::JOB_STATE_CANCELLED
-                 ? kJobFailed
-                 : kNotFound;
-    }
-    if (!csv) return PrintCaseResult(c, id, json);
-    cases.push_back(k);
-  }
-  // Rows: the results of every succeeded case.
-  std::vector<v1::CaseResult> results;
+namespace {
+
+// One row per case of `cases`, with its result when it succeeded.
+grpc::Status FetchResults(const Connection& c, const std::vector<v1::Case>& cases,
+                          std::vector<v1::CaseResult>* out) {
   for (const v1::Case& k : cases) {
     v1::CaseResult r;
     *r.mutable_case_() = k;
@@ -311,37 +280,31 @@ int Results(const std::vector<std::string>& argv) {
       v1::GetCaseResultRequest req;
       req.set_id(k.id());
       const grpc::Status s = c.jobs->GetCaseResult(c.Context().get(), req, &r);
-      if (!s.ok()) return RpcError("results " + k.id(), s, c);
+      if (!s.ok()) return s;
     }
-    results.push_back(r);
+    out->push_back(r);
   }
+  return grpc::Status::OK;
+}
+
+// --csv: the case's coordinates, then the result table's columns (ScalarColumns).
+void PrintResultsCsv(const std::vector<v1::CaseResult>& results) {
   const std::vector<std::string> cols = ScalarColumns();
-  if (csv) {
-    std::printf("id,slope_deg,stone_pct,replicate,preset,state");
-    for (const std::string& k : cols) std::printf(",%s", k.c_str());
+  std::printf("id,slope_deg,stone_pct,replicate,preset,state");
+  for (const std::string& k : cols) std::printf(",%s", k.c_str());
+  std::printf("\n");
+  for (const v1::CaseResult& r : results) {
+    const v1::Case& k = r.case_();
+    std::printf("%s,%g,%g,%d,%s,%s", k.id().c_str(), k.spec().slope_deg(), k.spec().stone_pct(),
+                k.spec().replicate(), k.spec().preset().c_str(), StateName(k.state()).c_str());
+    for (const std::string& col : cols)
+      std::printf(",%s", r.has_result() ? CsvEscape(ScalarValue(r.result(), col)).c_str() : "");
     std::printf("\n");
-    for (const v1::CaseResult& r : results) {
-      const v1::Case& k = r.case_();
-      std::printf("%s,%g,%g,%d,%s,%s", k.id().c_str(), k.spec().slope_deg(), k.spec().stone_pct(),
-                  k.spec().replicate(), k.spec().preset().c_str(), StateName(k.state()).c_str());
-      for (const std::string& col : cols)
-        std::printf(",%s", r.has_result() ? CsvEscape(ScalarValue(r.result(), col)).c_str() : "");
-      std::printf("\n");
-    }
-    return kOk;
   }
-  v1::GetSweepStatsRequest streq;
-  streq.set_id(id);
-  v1::SweepStats stats;
-  const grpc::Status s = c.jobs->GetSweepStats(c.Context().get(), streq, &stats);
-  if (!s.ok()) return RpcError("results " + id, s, c);
-  if (json) {
-    std::printf("{\"id\": \"%s\", \"cases\": [", id.c_str());
-    for (size_t i = 0; i < results.size(); ++i)
-      std::printf("%s%s", i ? ",\n" : "\n", ToJson(results[i]).c_str());
-    std::printf("],\n\"stats\": %s}\n", ToJson(stats).c_str());
-    return kOk;
-  }
+}
+
+// The sweep's cases and its statistics as text tables.
+void PrintSweepTables(const std::vector<v1::CaseResult>& results, const v1::SweepStats& stats) {
   std::printf("%-8s %5s %5s %3s %-9s %9s %8s %10s %8s %8s %8s\n", "case", "slope", "stone", "rep",
               "state", "runout_m", "width_m", "thick_m", "area_m2", "ang+x", "ang-x");
   for (const v1::CaseResult& r : results) {
@@ -381,6 +344,63 @@ int Results(const std::vector<std::string>& argv) {
       std::printf("  %-16s as %-9s grows: %s\n", t.scalar().c_str(), t.against().c_str(),
                   t.direction().c_str());
   }
+}
+}  // namespace
+
+int Results(const std::vector<std::string>& argv) {
+  Args a({}, {});
+  Connection c;
+  if (int rc = Begin(argv, "results", kResultsUsage, {"json", "csv"}, {}, 1, &a, &c); rc >= 0)
+    return rc;
+  const std::string id = a.positional()[0];
+  const bool json = a.Has("json"), csv = a.Has("csv");
+  if (json && csv) return UsageError("results", "--json and --csv exclude each other", kResultsUsage);
+  std::vector<std::string> ids;
+  std::vector<v1::Case> cases;
+  if (IsSweep(id)) {
+    v1::GetSweepRequest sreq;
+    sreq.set_id(id);
+    v1::Sweep sw;
+    grpc::Status s = c.jobs->GetSweep(c.Context().get(), sreq, &sw);
+    if (!s.ok()) return RpcError("results " + id, s, c);
+    s = SweepCases(c, id, &cases);
+    if (!s.ok()) return RpcError("results " + id, s, c);
+  } else {
+    v1::GetCaseRequest creq;
+    creq.set_id(id);
+    v1::Case k;
+    const grpc::Status s = c.jobs->GetCase(c.Context().get(), creq, &k);
+    if (!s.ok()) return RpcError("results " + id, s, c);
+    if (k.state() != v1::JOB_STATE_SUCCEEDED && !csv) {
+      std::fprintf(stderr, "demctl: results %s: the case is %s%s\n", id.c_str(),
+                   StateName(k.state()).c_str(), k.error().empty() ? "" : (": " + k.error()).c_str());
+      return k.state() == v1::JOB_STATE_FAILED || k.state() == v1::JOB_STATE_CANCELLED
+                 ? kJobFailed
+                 : kNotFound;
+    }
+    if (!csv) return PrintCaseResult(c, id, json);
+    cases.push_back(k);
+  }
+  std::vector<v1::CaseResult> results;
+  if (grpc::Status s = FetchResults(c, cases, &results); !s.ok())
+    return RpcError("results " + id, s, c);
+  if (csv) {
+    PrintResultsCsv(results);
+    return kOk;
+  }
+  v1::GetSweepStatsRequest streq;
+  streq.set_id(id);
+  v1::SweepStats stats;
+  const grpc::Status s = c.jobs->GetSweepStats(c.Context().get(), streq, &stats);
+  if (!s.ok()) return RpcError("results " + id, s, c);
+  if (json) {
+    std::printf("{\"id\": \"%s\", \"cases\": [", id.c_str());
+    for (size_t i = 0; i < results.size(); ++i)
+      std::printf("%s%s", i ? ",\n" : "\n", ToJson(results[i]).c_str());
+    std::printf("],\n\"stats\": %s}\n", ToJson(stats).c_str());
+    return kOk;
+  }
+  PrintSweepTables(results, stats);
   return kOk;
 }
 

@@ -156,6 +156,13 @@ class Agent {
   // Repeats `call` while demd is unreachable, for at most `patience_s` once stopping.
   grpc::Status WithRetry(const std::function<grpc::Status()>& call, const char* what);
   void RunLeased(const v1::LeaseResponse& lease);
+  fs::path CaseFolder(const v1::LeaseResponse& lease) const;
+  Result<scenario::CaseResult> RunWithProgress(const scenario::CaseSpec& spec,
+                                               const fs::path& dir);
+  void EndAttempt(const v1::LeaseResponse& lease, const std::string& reason, bool permanent,
+                  bool handback);
+  void Deliver(const v1::LeaseResponse& lease, const scenario::CaseSpec& spec,
+               const scenario::CaseResult& r, const fs::path& dir, double wall_s);
   bool DropFinished(const std::vector<std::string>& held);  // false: ask again soon
   void Heartbeat(const v1::LeaseResponse& lease);
   grpc::Status Upload(const v1::LeaseResponse& lease, const fs::path& dir);
@@ -305,34 +312,24 @@ grpc::Status Agent::Upload(const v1::LeaseResponse& lease, const fs::path& dir) 
   return grpc::Status::OK;
 }
 
-void Agent::RunLeased(const v1::LeaseResponse& lease) {
-  // A case this build cannot read (an override of a newer release) fails for good, saying why.
-  const Result<scenario::CaseSpec> read = CaseFromProto(lease.spec(), "spec.");
-  const scenario::CaseSpec spec = read.ok() ? *read : scenario::CaseSpec{};
-  spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
-               lease.case_id(), lease.attempt(), spec.slope_deg, spec.stone_pct, spec.replicate,
-               spec.preset);
-  // One folder per case (not per attempt): a resume point left by an earlier attempt on this
-  // worker is carried on from; one of another case or engine build is ignored.
+// The case's folder: one per case (not per attempt), so that a resume point left by an earlier
+// attempt on this worker is carried on from; anything else in it is removed.
+fs::path Agent::CaseFolder(const v1::LeaseResponse& lease) const {
   const fs::path dir = fs::path(o_.work_dir) / lease.case_id();
-  std::error_code ec;
   if (Result<scene::ResumePointInfo> point = scene::ReadResumePoint(dir.string());
       point.ok() && point->exists) {
     spdlog::info("case {}: {} holds a resume point at step {} ({})", lease.case_id(),
                  dir.string(), point->step, Name(point->stage));
   } else {
+    std::error_code ec;
     fs::remove_all(dir, ec);
   }
-  {
-    std::lock_guard<std::mutex> lock(mu_);
-    progress_ = v1::Progress();
-    progress_.set_phase(Name(Phase::kStarting));
-    case_done_ = false;
-  }
-  cancel_ = false;
-  lost_ = false;
-  std::thread heartbeat([&] { Heartbeat(lease); });
+  return dir;
+}
 
+// Runs the case in `dir`, keeping progress_ up to date for the heartbeat.
+Result<scenario::CaseResult> Agent::RunWithProgress(const scenario::CaseSpec& spec,
+                                                    const fs::path& dir) {
   Result<scenario::FlumeParams> params = spec.Params();
   const double total_cap =
       params.ok() ? params->settle_max_time_s + params->max_run_time_s : 1.0;
@@ -347,7 +344,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     const bool run = p.stage == Phase::kRunning;
     const double done = run ? settle_cap + p.time : p.time;
     std::lock_guard<std::mutex> lock(mu_);
-    progress_.set_phase(Name(run ? Phase::kRunning : Phase::kSettling));
+    progress_.set_phase(Name(p.stage));
     progress_.set_step(p.step);
     progress_.set_sim_time_s(p.time);
     progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
@@ -362,8 +359,82 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
   };
-  Result<scenario::CaseResult> r =
-      read.ok() ? RunCaseCatching(spec, ro) : Result<scenario::CaseResult>(read.status());
+  return RunCaseCatching(spec, ro);
+}
+
+// Tells demd the attempt ended without a result: failed (`permanent`: the case is bad), a
+// user's cancel honoured, or handed back (`handback`: this worker is stopping).
+void Agent::EndAttempt(const v1::LeaseResponse& lease, const std::string& reason,
+                       bool permanent, bool handback) {
+  grpc::Status s = WithRetry(
+      [&] {
+        grpc::ClientContext ctx;
+        Context(&ctx, 30);
+        v1::FailRequest req;
+        req.set_case_id(lease.case_id());
+        req.set_lease_id(lease.lease_id());
+        req.set_reason(reason);
+        req.set_permanent(permanent);
+        req.set_handback(handback);
+        v1::FailReply reply;
+        return stub_->Fail(&ctx, req, &reply);
+      },
+      "fail");
+  if (!s.ok())
+    spdlog::warn("case {}: could not report the failure: {}", lease.case_id(), s.error_message());
+}
+
+// Uploads the files and completes the case with its result; a failed delivery ends the attempt.
+void Agent::Deliver(const v1::LeaseResponse& lease, const scenario::CaseSpec& spec,
+                    const scenario::CaseResult& r, const fs::path& dir, double wall_s) {
+  grpc::Status s = Upload(lease, dir);
+  if (s.ok()) {
+    s = WithRetry(
+        [&] {
+          grpc::ClientContext ctx;
+          Context(&ctx, 60);
+          v1::CompleteRequest req;
+          req.set_case_id(lease.case_id());
+          req.set_lease_id(lease.lease_id());
+          *req.mutable_result() = ToProto(spec, r);
+          v1::CompleteReply reply;
+          return stub_->Complete(&ctx, req, &reply);
+        },
+        "complete");
+  }
+  if (s.ok()) {
+    spdlog::info("case {} done in {:.1f} s: runout {:.3f} m ({})", lease.case_id(), wall_s,
+                 r.scalars.at("runout_m"), Name(r.stop_reason));
+  } else if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
+    spdlog::warn("case {}: {}; result dropped", lease.case_id(), s.error_message());
+  } else {
+    spdlog::error("case {}: could not deliver the result: {}", lease.case_id(),
+                  s.error_message());
+    EndAttempt(lease, "could not deliver the result: " + s.error_message(), false, false);
+  }
+}
+
+void Agent::RunLeased(const v1::LeaseResponse& lease) {
+  // A case this build cannot read (an override of a newer release) fails for good, saying why.
+  const Result<scenario::CaseSpec> read = CaseFromProto(lease.spec(), "spec.");
+  const scenario::CaseSpec spec = read.ok() ? *read : scenario::CaseSpec{};
+  spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
+               lease.case_id(), lease.attempt(), spec.slope_deg, spec.stone_pct, spec.replicate,
+               spec.preset);
+  const fs::path dir = CaseFolder(lease);
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    progress_ = v1::Progress();
+    progress_.set_phase(Name(Phase::kStarting));
+    case_done_ = false;
+  }
+  cancel_ = false;
+  lost_ = false;
+  std::thread heartbeat([&] { Heartbeat(lease); });
+
+  const auto started = Clock::now();
+  const Result<scenario::CaseResult> r =
+      read.ok() ? RunWithProgress(spec, dir) : Result<scenario::CaseResult>(read.status());
   if (r.ok() && r->resumed_at_step >= 0)
     spdlog::info("case {}: carried on from the resume point at step {}", lease.case_id(),
                  r->resumed_at_step);
@@ -372,66 +443,23 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     progress_.set_phase(Name(Phase::kUploading));
     progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
   }
-
-  auto fail = [&](const std::string& reason, bool permanent, bool handback = false) {
-    grpc::Status s = WithRetry(
-        [&] {
-          grpc::ClientContext ctx;
-          Context(&ctx, 30);
-          v1::FailRequest req;
-          req.set_case_id(lease.case_id());
-          req.set_lease_id(lease.lease_id());
-          req.set_reason(reason);
-          req.set_permanent(permanent);
-          req.set_handback(handback);
-          v1::FailReply reply;
-          return stub_->Fail(&ctx, req, &reply);
-        },
-        "fail");
-    if (!s.ok()) spdlog::warn("case {}: could not report the failure: {}", lease.case_id(),
-                              s.error_message());
-  };
-
+  // Stopped part way: by the user (cancel_) or because this worker is stopping (a hand-back).
+  const bool interrupted = r.ok() && r->stop_reason == StopReason::kInterrupted;
   if (lost_) {
     // Another worker owns the case now; nothing of ours may count.
   } else if (!r.ok()) {
     spdlog::error("case {} failed: {}", lease.case_id(), r.status().message());
-    fail(r.status().message(), r.status().code() == Status::Code::kInvalidArgument);
-  } else if (r->stop_reason == StopReason::kInterrupted) {
-    if (cancel_) {
-      spdlog::info("case {}: stopped on request", lease.case_id());
-      fail("cancelled", false);
-    } else {
-      spdlog::info("case {}: handing it back (worker stopping)", lease.case_id());
-      fail("worker " + id_ + " stopped; handed back", false, /*handback=*/true);
-    }
+    EndAttempt(lease, r.status().message(),
+               r.status().code() == Status::Code::kInvalidArgument, false);
+  } else if (interrupted && cancel_) {
+    spdlog::info("case {}: stopped on request", lease.case_id());
+    EndAttempt(lease, "cancelled", false, false);
+  } else if (interrupted) {
+    spdlog::info("case {}: handing it back (worker stopping)", lease.case_id());
+    EndAttempt(lease, "worker " + id_ + " stopped; handed back", false, /*handback=*/true);
   } else {
-    grpc::Status s = Upload(lease, dir);
-    if (s.ok()) {
-      s = WithRetry(
-          [&] {
-            grpc::ClientContext ctx;
-            Context(&ctx, 60);
-            v1::CompleteRequest req;
-            req.set_case_id(lease.case_id());
-            req.set_lease_id(lease.lease_id());
-            *req.mutable_result() = ToProto(spec, *r);
-            v1::CompleteReply reply;
-            return stub_->Complete(&ctx, req, &reply);
-          },
-          "complete");
-    }
-    if (s.ok()) {
-      spdlog::info("case {} done in {:.1f} s: runout {:.3f} m ({})", lease.case_id(),
-                   std::chrono::duration<double>(Clock::now() - started).count(),
-                   r->scalars.at("runout_m"), Name(r->stop_reason));
-    } else if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
-      spdlog::warn("case {}: {}; result dropped", lease.case_id(), s.error_message());
-    } else {
-      spdlog::error("case {}: could not deliver the result: {}", lease.case_id(),
-                    s.error_message());
-      fail("could not deliver the result: " + s.error_message(), false);
-    }
+    Deliver(lease, spec, *r, dir,
+            std::chrono::duration<double>(Clock::now() - started).count());
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -440,8 +468,8 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   cv_.notify_all();
   heartbeat.join();
   // Handed back while stopping: keep the resume point for when this worker comes back.
-  const bool handed_back =
-      r.ok() && r->stop_reason == StopReason::kInterrupted && !cancel_ && !lost_;
+  const bool handed_back = interrupted && !cancel_ && !lost_;
+  std::error_code ec;
   if (!handed_back || o_.resume_every_s <= 0) fs::remove_all(dir, ec);
 }
 
