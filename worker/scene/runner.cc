@@ -328,26 +328,94 @@ Result<ResumePointInfo> ReadResumePoint(const std::string& dir) {
   return info;
 }
 
+namespace {
+
+// The resume point in options.out_dir to carry on from: none when resuming is off, when
+// there is none, or when it is another run's (FailedPrecondition then if it must match).
+Result<std::optional<ResumeState>> FindResumePoint(const RunnerOptions& options) {
+  if (!options.resume) return std::optional<ResumeState>();
+  Result<std::optional<ResumeState>> st = LoadResumeState(options.out_dir);
+  if (!st.ok()) return st.status();
+  if (st->has_value() && (*st)->key != options.resume_key) {
+    if (options.resume_key_must_match) {
+      return Status::FailedPrecondition(
+          options.out_dir + " holds a resume point of another run (made for \"" + (*st)->key +
+          "\", this run is \"" + options.resume_key +
+          "\"); start afresh (dem-worker run --fresh) or use another output directory");
+    }
+    st->reset();
+  }
+  return st;
+}
+
+// Puts the simulation where the resume point `rs` left it: the walls' schedules, the engine's
+// checkpoint, the caller's state.
+Status Restore(const ResumeState& rs, const RunnerOptions& options, BuiltScene* built) {
+  Simulation& sim = *built->sim;
+  if (rs.stage == 1) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, rs.t0));
+  DEM_RETURN_IF_ERROR(sim.LoadCheckpoint(options.out_dir + "/" + rs.checkpoint));
+  if (sim.step() != rs.step)
+    return Status::FailedPrecondition(options.out_dir + "/" + rs.checkpoint + " is at step " +
+                                      std::to_string(sim.step()) + ", its resume point at " +
+                                      std::to_string(rs.step) +
+                                      "; start afresh (dem-worker run --fresh)");
+  if (options.load_state) DEM_RETURN_IF_ERROR(options.load_state(rs.caller));
+  return Status::Ok();
+}
+
+// What the run's end leaves in the summary, whether it finished or was interrupted.
+void EndOfRun(const Simulation& sim, double wall_time, RunSummary* summary) {
+  summary->steps = sim.step();
+  summary->neighbor_builds = sim.neighbor_builds();
+  summary->final_kinetic_energy = sim.Stats().kinetic_energy;
+  summary->bodies_at_end = sim.num_bodies();
+  summary->removed = sim.removed();
+  summary->wall_time = wall_time;
+}
+
+// The progress stream's first lines: the scene's size, step and kernel, and where a resumed
+// run carries on from.
+void PrintStart(FILE* f, const Scene& scene, const Simulation& sim, const RunSummary& summary,
+                const std::optional<ResumeState>& resumed) {
+  const double dt = sim.time_step();
+  std::fprintf(f,
+               "%s: %d bodies, %d spheres, dt=%.4g s (%.3g x Rayleigh time %.4g s), "
+               "contact kernel %s (%d lanes)\n",
+               scene.source.c_str(), summary.bodies, summary.spheres, dt,
+               dt / summary.rayleigh_time, summary.rayleigh_time, SimdName(sim.simd_level()),
+               SimdLanes(sim.simd_level()));
+  if (resumed) {
+    std::fprintf(f, "resumed from the point at step %ld (%s, t=%.4f s)\n",
+                 static_cast<long>(resumed->step), resumed->stage == 0 ? "settling" : "running",
+                 resumed->stage == 0 ? sim.time() : sim.time() - resumed->t0);
+  }
+}
+
+// The progress stream's last lines: how the run ended and where its step time went.
+void PrintDone(FILE* f, const Simulation& sim, const RunSummary& summary) {
+  std::fprintf(f, "[run] done: %s at t=%.4f s, %ld steps, %d snapshots, %.1f s wall time\n",
+               Name(summary.stop_reason), summary.simulated_time, summary.steps,
+               summary.snapshots, summary.wall_time);
+  const StepTimes st = sim.step_times();
+  if (st.total() > 0)
+    std::fprintf(f,
+                 "[run] step time (this process): integrate %.0f %%, neighbour rebuilds %.0f %%, "
+                 "sphere contacts %.0f %%, wall contacts %.0f %%, other %.0f %%\n",
+                 100 * st.integrate / st.total(), 100 * st.rebuild / st.total(),
+                 100 * st.pair_forces / st.total(), 100 * st.wall_forces / st.total(),
+                 100 * st.other / st.total());
+}
+
+}  // namespace
+
 Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerOptions& options) {
   Simulation& sim = *built->sim;
   const OutputOptions& o = scene.outputs;
 
   // A resume point to carry on from?
-  std::optional<ResumeState> resumed;
-  if (options.resume) {
-    Result<std::optional<ResumeState>> st = LoadResumeState(options.out_dir);
-    if (!st.ok()) return st.status();
-    if (st->has_value() && (*st)->key != options.resume_key) {
-      if (options.resume_key_must_match) {
-        return Status::FailedPrecondition(
-            options.out_dir + " holds a resume point of another run (made for \"" + (*st)->key +
-            "\", this run is \"" + options.resume_key +
-            "\"); start afresh (dem-worker run --fresh) or use another output directory");
-      }
-      st->reset();
-    }
-    resumed = std::move(*st);
-  }
+  Result<std::optional<ResumeState>> found = FindResumePoint(options);
+  if (!found.ok()) return found.status();
+  const std::optional<ResumeState> resumed = std::move(*found);
   RunSummary summary;
   // As the scene built them: a resumed run's checkpoint may hold fewer (sinks).
   summary.bodies = sim.num_bodies();
@@ -355,14 +423,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   ResumeState rs;  // where the run stands, for resume points
   if (resumed) {
     rs = *resumed;
-    if (rs.stage == 1) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, rs.t0));
-    DEM_RETURN_IF_ERROR(sim.LoadCheckpoint(options.out_dir + "/" + rs.checkpoint));
-    if (sim.step() != rs.step)
-      return Status::FailedPrecondition(options.out_dir + "/" + rs.checkpoint + " is at step " +
-                                        std::to_string(sim.step()) + ", its resume point at " +
-                                        std::to_string(rs.step) +
-                                        "; start afresh (dem-worker run --fresh)");
-    if (options.load_state) DEM_RETURN_IF_ERROR(options.load_state(rs.caller));
+    DEM_RETURN_IF_ERROR(Restore(rs, options, built));
     summary.resumed_at_step = rs.step;
   }
   ResumePoints points(options, sim, resumed ? rs.wall_time : 0.0);
@@ -384,19 +445,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   summary.rayleigh_time = sim.rayleigh_time();
   const double dt = sim.time_step();
   ProgressMeter meter(options.progress, o.progress_interval, sim, options.on_progress);
-  if (options.progress != nullptr) {
-    std::fprintf(options.progress,
-                 "%s: %d bodies, %d spheres, dt=%.4g s (%.3g x Rayleigh time %.4g s), "
-                 "contact kernel %s (%d lanes)\n",
-                 scene.source.c_str(), summary.bodies, summary.spheres, dt,
-                 dt / summary.rayleigh_time, summary.rayleigh_time, SimdName(sim.simd_level()),
-                 SimdLanes(sim.simd_level()));
-    if (resumed) {
-      std::fprintf(options.progress, "resumed from the point at step %ld (%s, t=%.4f s)\n",
-                   static_cast<long>(rs.step), rs.stage == 0 ? "settling" : "running",
-                   rs.stage == 0 ? sim.time() : sim.time() - rs.t0);
-    }
-  }
+  if (options.progress != nullptr) PrintStart(options.progress, scene, sim, summary, resumed);
   // Makes a resume point of the current position. Before the run stage starts, `out` holds
   // nothing that a resumed settle would keep (the run stage opens it afresh then).
   auto save_point = [&]() -> Status {
@@ -423,12 +472,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       }
       summary.settle_reason = SettleReason::kInterrupted;
       summary.stop_reason = StopReason::kInterrupted;
-      summary.steps = sim.step();
-      summary.neighbor_builds = sim.neighbor_builds();
-      summary.final_kinetic_energy = sim.Stats().kinetic_energy;
-      summary.bodies_at_end = sim.num_bodies();
-      summary.removed = sim.removed();
-      summary.wall_time = points.wall_time();
+      EndOfRun(sim, points.wall_time(), &summary);
       DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
       return summary;
     }
@@ -530,27 +574,11 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   summary.simulated_time = t_end;
   if (out.last_snapshot_time() < t_end) DEM_RETURN_IF_ERROR(out.WriteSnapshot(t_end, sim));
   if (o.checkpoint_interval > 0) DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
-  summary.final_kinetic_energy = sim.Stats().kinetic_energy;
-  summary.bodies_at_end = sim.num_bodies();
-  summary.removed = sim.removed();
+  EndOfRun(sim, points.wall_time(), &summary);
   summary.snapshots = out.snapshots();
-  summary.neighbor_builds = sim.neighbor_builds();
-  summary.wall_time = points.wall_time();
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
   if (*reason != StopReason::kInterrupted) points.RemoveAll();
-  if (options.progress != nullptr) {
-    std::fprintf(options.progress,
-                 "[run] done: %s at t=%.4f s, %ld steps, %d snapshots, %.1f s wall time\n",
-                 Name(*reason), t_end, summary.steps, summary.snapshots, summary.wall_time);
-    const StepTimes st = sim.step_times();
-    if (st.total() > 0)
-      std::fprintf(options.progress,
-                   "[run] step time (this process): integrate %.0f %%, neighbour rebuilds %.0f %%, "
-                   "sphere contacts %.0f %%, wall contacts %.0f %%, other %.0f %%\n",
-                   100 * st.integrate / st.total(), 100 * st.rebuild / st.total(),
-                   100 * st.pair_forces / st.total(), 100 * st.wall_forces / st.total(),
-                   100 * st.other / st.total());
-  }
+  if (options.progress != nullptr) PrintDone(options.progress, sim, summary);
   return summary;
 }
 
