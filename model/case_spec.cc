@@ -1,23 +1,15 @@
 #include "model/case_spec.h"
 
 #include <cmath>
-#include <sstream>
 
 #include "model/text.h"
 
 namespace dem::scenario {
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 Status OutOfRange(std::string_view path, const char* field, const std::string& value,
                   const std::string& range) {
-  return Status::InvalidArgument(std::string(path) + field + " = " + value +
-                                 " is out of range; allowed " + range);
+  return Status::InvalidArgument(OutOfRangeMessage(std::string(path) + field, value, range));
 }
 
 }  // namespace
@@ -48,8 +40,10 @@ Status CaseSpec::ValidateBase(std::string_view path) const {
 }
 
 Status CaseSpec::Validate(std::string_view path) const {
-  if (!SlopeInRange(slope_deg)) return OutOfRange(path, "slope_deg", Num(slope_deg), kSlopeRange);
-  if (!StoneInRange(stone_pct)) return OutOfRange(path, "stone_pct", Num(stone_pct), kStoneRange);
+  if (!SlopeInRange(slope_deg))
+    return OutOfRange(path, "slope_deg", ShortNumber(slope_deg), kSlopeRange);
+  if (!StoneInRange(stone_pct))
+    return OutOfRange(path, "stone_pct", ShortNumber(stone_pct), kStoneRange);
   if (replicate < 0 || replicate > kMaxReplicate)
     return OutOfRange(path, "replicate", std::to_string(replicate),
                       "[0, " + std::to_string(kMaxReplicate) + "]");
@@ -59,7 +53,8 @@ Status CaseSpec::Validate(std::string_view path) const {
   const Status size = CheckSize(stone_pct, params);
   if (!size.ok())
     return Status::InvalidArgument(std::string(path) + "overrides: " + size.message() +
-                                   " (preset " + preset + ", stone_pct " + Num(stone_pct) + ")");
+                                   " (preset " + preset + ", stone_pct " +
+                                   ShortNumber(stone_pct) + ")");
   return Status::Ok();
 }
 

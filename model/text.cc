@@ -1,5 +1,7 @@
 #include "model/text.h"
 
+#include <sstream>
+
 namespace dem {
 
 namespace {
@@ -54,6 +56,18 @@ std::string Shown(std::string_view s) {
   out += '"';
   if (s.size() > kShown) out += " (" + std::to_string(s.size()) + " bytes)";
   return out;
+}
+
+std::string ShortNumber(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+std::string OutOfRangeMessage(std::string_view field, std::string_view value,
+                              std::string_view range) {
+  return std::string(field) + " = " + std::string(value) + " is out of range; allowed " +
+         std::string(range);
 }
 
 }  // namespace dem

@@ -17,6 +17,13 @@ std::string Utf8Clean(std::string_view s, size_t max_bytes = std::string::npos);
 // reply stays within gRPC's size limits, e.g. "xxxx..." (1048576 bytes).
 std::string Shown(std::string_view s);
 
+// A number as a message shows it: the shortest of %g's forms ("45", "1e-300", "nan").
+std::string ShortNumber(double v);
+
+// "FIELD = VALUE is out of range; allowed RANGE": how every range check of the service words it.
+std::string OutOfRangeMessage(std::string_view field, std::string_view value,
+                              std::string_view range);
+
 }  // namespace dem
 
 #endif  // DEMSVC_MODEL_TEXT_H_

@@ -1,7 +1,6 @@
 #include "server/validate.h"
 
 #include <cmath>
-#include <sstream>
 
 #include "model/case_proto.h"
 #include "model/case_spec.h"
@@ -10,14 +9,8 @@
 namespace dem::server {
 namespace {
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
 Status OutOfRange(const std::string& field, double v, const std::string& range) {
-  return Status::InvalidArgument(field + " = " + Num(v) + " is out of range; allowed " + range);
+  return Status::InvalidArgument(OutOfRangeMessage(field, ShortNumber(v), range));
 }
 
 }  // namespace
