@@ -100,5 +100,37 @@ TEST(ResultScalarsTest, TheApiMessageCarriesEveryScalarInItsMapAndItsOwnFields) 
   EXPECT_EQ(p.divergence_time_s(), 0.7);
 }
 
+// The names a flank fit's and a band's fields go under (analysis::FlankFitFields, BandFields:
+// result.json writes them) are exactly the API messages' fields, and ToProto fills them all.
+TEST(ResultScalarsTest, FlankFitsAndBandsHaveTheApisNamesAndValues) {
+  auto names = [](const std::vector<std::pair<const char*, double>>& fields) {
+    std::set<std::string> out;
+    for (const auto& [n, v] : fields) out.insert(n);
+    return out;
+  };
+  auto message_names = [](const google::protobuf::Descriptor* d) {
+    std::set<std::string> out;
+    for (int i = 0; i < d->field_count(); ++i) out.insert(d->field(i)->name());
+    return out;
+  };
+  EXPECT_EQ(names(analysis::FlankFitFields({})), message_names(v1::FlankFit::descriptor()));
+  EXPECT_EQ(names(analysis::BandFields({})), message_names(v1::Band::descriptor()));
+  Filled f;
+  f.result.deposit.pos_x = {6.5, 0.114, 0.97, 41, -0.4, -0.05};
+  f.result.deposit.bands = {{0, 0.15, 1e-3, 2e-4}};
+  f.result.scalars = CaseScalars(f.files);
+  const v1::DepositResult p = serve::ToProto(f.spec, f.result);
+  EXPECT_EQ(p.fit_pos_x().angle_deg(), 6.5);
+  EXPECT_EQ(p.fit_pos_x().slope(), 0.114);
+  EXPECT_EQ(p.fit_pos_x().r2(), 0.97);
+  EXPECT_EQ(p.fit_pos_x().points(), 41);
+  EXPECT_EQ(p.fit_pos_x().x_from_m(), -0.4);
+  EXPECT_EQ(p.fit_pos_x().x_to_m(), -0.05);
+  ASSERT_EQ(p.bands_size(), 1);
+  EXPECT_EQ(p.bands(0).to_m(), 0.15);
+  EXPECT_EQ(p.bands(0).fine_volume_m3(), 1e-3);
+  EXPECT_EQ(p.bands(0).coarse_volume_m3(), 2e-4);
+}
+
 }  // namespace
 }  // namespace dem::scenario

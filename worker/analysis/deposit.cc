@@ -187,6 +187,18 @@ DepositResult AnalyzeDeposit(const Snapshot& snap, const DepositOptions& o) {
   return r;
 }
 
+std::vector<std::pair<const char*, double>> FlankFitFields(const FlankFit& f) {
+  return {{"angle_deg", f.angle_deg}, {"slope", f.slope},       {"r2", f.r2},
+          {"points", f.points},       {"x_from_m", f.x_from},  {"x_to_m", f.x_to}};
+}
+
+std::vector<std::pair<const char*, double>> BandFields(const Band& b) {
+  return {{"from_m", b.from},
+          {"to_m", b.to},
+          {"fine_volume_m3", b.fine_volume},
+          {"coarse_volume_m3", b.coarse_volume}};
+}
+
 std::vector<std::pair<std::string, std::string>> DepositDefinitions(const DepositOptions& o) {
   std::ostringstream cell, fit, band;
   cell << o.cell_size;

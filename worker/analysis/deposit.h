@@ -27,6 +27,7 @@
 #define DEMSVC_WORKER_ANALYSIS_DEPOSIT_H_
 
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "worker/analysis/footprint.h"
@@ -62,6 +63,11 @@ struct Band {
   double from = 0, to = 0;           // m from the toe
   double fine_volume = 0, coarse_volume = 0;  // m^3
 };
+
+// A flank fit's and a band's fields under the one set of names that result.json and the API's
+// FlankFit and Band messages share (issue 19: result.json's "columns" was the API's "points").
+std::vector<std::pair<const char*, double>> FlankFitFields(const FlankFit& f);
+std::vector<std::pair<const char*, double>> BandFields(const Band& b);
 
 struct DepositResult {
   double deposited_mass = 0;         // kg of bodies on the plate (strays included)

@@ -82,8 +82,8 @@ std::string PdfCsv(const std::vector<ContactRecord>& records) {
 
 void WriteFlank(JsonWriter& j, const char* key, const analysis::FlankFit& f) {
   j.Key(key).BeginObject();
-  j.Field("angle_deg", f.angle_deg).Field("slope", f.slope).Field("r2", f.r2);
-  j.Field("columns", f.points).Field("x_from_m", f.x_from).Field("x_to_m", f.x_to);
+  for (const auto& [name, v] : analysis::FlankFitFields(f)) j.Field(name, v);
+  j.Field("columns", f.points);  // the name before "points" (the API's); kept for a release
   j.EndObject();
 }
 
@@ -176,8 +176,8 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   WriteFlank(j, "angle_fit_neg_x", d.neg_x);
   j.Key("bands").BeginArray();
   for (const analysis::Band& b : d.bands) {
-    j.BeginObject().Field("from_m", b.from).Field("to_m", b.to);
-    j.Field("fine_volume_m3", b.fine_volume).Field("coarse_volume_m3", b.coarse_volume);
+    j.BeginObject();
+    for (const auto& [name, v] : analysis::BandFields(b)) j.Field(name, v);
     j.EndObject();
   }
   j.EndArray();

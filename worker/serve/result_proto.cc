@@ -9,13 +9,21 @@ namespace dem::serve {
 
 namespace {
 
-void SetFit(const analysis::FlankFit& f, v1::FlankFit* p) {
-  p->set_angle_deg(f.angle_deg);
-  p->set_slope(f.slope);
-  p->set_r2(f.r2);
-  p->set_points(f.points);
-  p->set_x_from_m(f.x_from);
-  p->set_x_to_m(f.x_to);
+// Sets the message's fields by name from one of analysis' field tables (FlankFitFields,
+// BandFields): the names are the message's own (serve_tests checks every field is covered).
+void SetFields(const std::vector<std::pair<const char*, double>>& fields,
+               google::protobuf::Message* m) {
+  const google::protobuf::Descriptor* d = m->GetDescriptor();
+  const google::protobuf::Reflection* r = m->GetReflection();
+  for (const auto& [name, v] : fields) {
+    const google::protobuf::FieldDescriptor* f = d->FindFieldByName(name);
+    if (f == nullptr) continue;
+    if (f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_INT32) {
+      r->SetInt32(m, f, static_cast<int32_t>(v));
+    } else {
+      r->SetDouble(m, f, v);
+    }
+  }
 }
 
 }  // namespace
@@ -38,15 +46,9 @@ v1::DepositResult ToProto(const scenario::CaseSpec& spec, const scenario::CaseRe
         f->cpp_type() == google::protobuf::FieldDescriptor::CPPTYPE_DOUBLE)
       refl->SetDouble(&p, f, v);
   }
-  for (const analysis::Band& b : r.deposit.bands) {
-    v1::Band* pb = p.add_bands();
-    pb->set_from_m(b.from);
-    pb->set_to_m(b.to);
-    pb->set_fine_volume_m3(b.fine_volume);
-    pb->set_coarse_volume_m3(b.coarse_volume);
-  }
-  SetFit(r.deposit.pos_x, p.mutable_fit_pos_x());
-  SetFit(r.deposit.neg_x, p.mutable_fit_neg_x());
+  for (const analysis::Band& b : r.deposit.bands) SetFields(analysis::BandFields(b), p.add_bands());
+  SetFields(analysis::FlankFitFields(r.deposit.pos_x), p.mutable_fit_pos_x());
+  SetFields(analysis::FlankFitFields(r.deposit.neg_x), p.mutable_fit_neg_x());
   for (const analysis::Point2& q : r.deposit.outline) {
     v1::Point2* pp = p.add_outline();
     pp->set_x_m(q.x);
