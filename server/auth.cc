@@ -65,18 +65,18 @@ Result<TokenTable> TokenTable::Parse(const std::string& text, const std::string&
   return t;
 }
 
-grpc::Status TokenTable::Authorize(const grpc::ServerContext& ctx, Role needed) const {
-  if (entries_.empty()) return grpc::Status::OK;
+Status TokenTable::Authorize(const grpc::ServerContext& ctx, Role needed) const {
+  if (entries_.empty()) return Status::Ok();
   const auto& md = ctx.client_metadata();
   auto it = md.find("authorization");
   if (it == md.end())
-    return {grpc::StatusCode::UNAUTHENTICATED,
-            "missing token: send \"authorization: Bearer <token>\" (demctl: --token or "
-            "DEMCTL_TOKEN)"};
+    return Status::Unauthenticated(
+        "missing token: send \"authorization: Bearer <token>\" (demctl: --token or "
+        "DEMCTL_TOKEN)");
   const std::string value(it->second.data(), it->second.size());
   const std::string prefix = "Bearer ";
   if (value.compare(0, prefix.size(), prefix) != 0)
-    return {grpc::StatusCode::UNAUTHENTICATED, "authorization must be \"Bearer <token>\""};
+    return Status::Unauthenticated("authorization must be \"Bearer <token>\"");
   const std::string token = value.substr(prefix.size());
   bool known = false, allowed = false;
   for (const auto& [role, t] : entries_) {
@@ -85,11 +85,11 @@ grpc::Status TokenTable::Authorize(const grpc::ServerContext& ctx, Role needed) 
       allowed = allowed || role == needed || role == Role::kAdmin;
     }
   }
-  if (!known) return {grpc::StatusCode::UNAUTHENTICATED, "unknown token"};
+  if (!known) return Status::Unauthenticated("unknown token");
   if (!allowed)
-    return {grpc::StatusCode::PERMISSION_DENIED,
-            std::string("this call needs a ") + RoleName(needed) + " or admin token"};
-  return grpc::Status::OK;
+    return Status::PermissionDenied(std::string("this call needs a ") + RoleName(needed) +
+                                    " or admin token");
+  return Status::Ok();
 }
 
 }  // namespace dem::server

@@ -25,7 +25,7 @@ class TokenTable {
   bool empty() const { return entries_.empty(); }
   size_t size() const { return entries_.size(); }
   // UNAUTHENTICATED without a known token, PERMISSION_DENIED with the wrong role.
-  grpc::Status Authorize(const grpc::ServerContext& ctx, Role needed) const;
+  Status Authorize(const grpc::ServerContext& ctx, Role needed) const;
 
  private:
   std::vector<std::pair<Role, std::string>> entries_;

@@ -13,11 +13,12 @@
 #include "model/status.h"
 #include "model/text.h"
 
-// In handlers: return a non-OK grpc::Status, or bind `lhs` to a Result's value.
-#define DEM_GRPC_RETURN_IF_ERROR(expr)           \
-  do {                                           \
-    const grpc::Status dem_gs_ = (expr);         \
-    if (!dem_gs_.ok()) return dem_gs_;           \
+// In handlers: return on a failed Status (converted here, at the RPC edge) or grpc::Status,
+// or bind `lhs` to a Result's value.
+#define DEM_GRPC_RETURN_IF_ERROR(expr)                              \
+  do {                                                              \
+    const grpc::Status dem_gs_ = ::dem::server::AsGrpcStatus(expr); \
+    if (!dem_gs_.ok()) return dem_gs_;                              \
   } while (0)
 
 #define DEM_GRPC_ASSIGN(lhs, expr)                          \
@@ -28,6 +29,8 @@
 namespace dem::server {
 
 grpc::Status ToGrpcStatus(const Status& s);
+inline grpc::Status AsGrpcStatus(const Status& s) { return ToGrpcStatus(s); }
+inline grpc::Status AsGrpcStatus(const grpc::Status& s) { return s; }
 
 // A message stored in the database, parsed without the fields this demd does not know: rows
 // written before demd dropped them at submission (or by a newer demd) would otherwise carry

@@ -59,8 +59,8 @@ grpc::Status JobServiceImpl::SubmitCase(grpc::ServerContext* ctx,
                                         const v1::SubmitCaseRequest* req,
                                         v1::SubmitCaseResponse* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateCase(req->spec(), "spec", true)));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateIdempotencyKey(req->idempotency_key())));
+  DEM_GRPC_RETURN_IF_ERROR(ValidateCase(req->spec(), "spec", true));
+  DEM_GRPC_RETURN_IF_ERROR(ValidateIdempotencyKey(req->idempotency_key()));
   v1::CaseSpec spec = req->spec();
   // Fields this demd does not know are dropped, not stored: a client padding its request with
   // them grew every case row (a 1 MiB sweep of 100 cases added 213 MB) until listings no
@@ -86,8 +86,8 @@ grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
                                          const v1::SubmitSweepRequest* req,
                                          v1::SubmitSweepResponse* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateSweep(req->spec(), "spec")));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateIdempotencyKey(req->idempotency_key())));
+  DEM_GRPC_RETURN_IF_ERROR(ValidateSweep(req->spec(), "spec"));
+  DEM_GRPC_RETURN_IF_ERROR(ValidateIdempotencyKey(req->idempotency_key()));
   v1::SweepSpec sweep = req->spec();
   sweep.DiscardUnknownFields();  // as SubmitCase: its cases are copies of the base
   sweep.set_replicates(std::max(1, sweep.replicates()));
@@ -196,7 +196,7 @@ grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx, const v1::WatchRequ
       if (is_sweep) *ev.mutable_sweep() = sweep;
       if (!is_sweep) *done = IsFinal(c.state);
       ev.set_done(*done && i + 1 == ids.size());
-      if (!writer->Write(ev)) return {grpc::StatusCode::CANCELLED, "watcher went away"};
+      if (!writer->Write(ev)) return ToGrpcStatus(Status::Cancelled("watcher went away"));
     }
     return grpc::Status::OK;
   };
@@ -212,14 +212,14 @@ grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx, const v1::WatchRequ
   };
 
   DEM_GRPC_ASSIGN(ids, all_ids());
-  if (is_sweep) DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetSweep(sweep_id).status()));
+  if (is_sweep) DEM_GRPC_RETURN_IF_ERROR(b_->store->GetSweep(sweep_id).status());
   bool done = false;
   DEM_GRPC_RETURN_IF_ERROR(send(ids, &done));
   while (!done) {
     if (ctx->IsCancelled()) return grpc::Status::CANCELLED;
     ProgressHub::Changes ch =
         b_->hub->Wait(&version, case_id, sweep_id, std::chrono::milliseconds(1000));
-    if (ch.shutdown) return {grpc::StatusCode::UNAVAILABLE, "demd is shutting down; watch again"};
+    if (ch.shutdown) return ToGrpcStatus(Status::Unavailable("demd is shutting down; watch again"));
     if (ch.resync) {
       DEM_GRPC_ASSIGN(again, all_ids());
       ch.case_ids = again;
@@ -253,7 +253,7 @@ grpc::Status JobServiceImpl::GetSweepStats(grpc::ServerContext* ctx,
                                            v1::SweepStats* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
   DEM_GRPC_ASSIGN(id, ParseId(req->id(), 's', "id"));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetSweep(id).status()));
+  DEM_GRPC_RETURN_IF_ERROR(b_->store->GetSweep(id).status());
   DEM_GRPC_ASSIGN(cases, b_->store->ListCases({.sweep_id = id, .state = CaseState::kSucceeded},
                                               0, kMaxSweepCases));
   std::vector<analysis::CaseScalars> scalars;
@@ -303,9 +303,9 @@ grpc::Status JobServiceImpl::Cancel(grpc::ServerContext* ctx, const v1::CancelRe
   const bool is_sweep = req->id().compare(0, 2, "s-") == 0;
   DEM_GRPC_ASSIGN(id, ParseId(req->id(), is_sweep ? 's' : 'c', "id"));
   if (is_sweep) {
-    DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetSweep(id).status()));
+    DEM_GRPC_RETURN_IF_ERROR(b_->store->GetSweep(id).status());
   } else {
-    DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetCase(id).status()));
+    DEM_GRPC_RETURN_IF_ERROR(b_->store->GetCase(id).status());
   }
   const int64_t now = b_->now_ms();
   DEM_GRPC_ASSIGN(touched, is_sweep ? b_->store->CancelSweep(id, now)
@@ -324,7 +324,7 @@ grpc::Status JobServiceImpl::GetProgressHistory(grpc::ServerContext* ctx,
                                                 v1::ProgressHistory* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
   DEM_GRPC_ASSIGN(id, ParseId(req->id(), 'c', "id"));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetCase(id).status()));
+  DEM_GRPC_RETURN_IF_ERROR(b_->store->GetCase(id).status());
   DEM_GRPC_ASSIGN(points, b_->store->ProgressHistory(id));
   for (const ProgressPoint& p : points) ParseStored(p.progress, resp->add_points());
   return grpc::Status::OK;
@@ -335,9 +335,9 @@ grpc::Status JobServiceImpl::DownloadArtifact(grpc::ServerContext* ctx,
                                               grpc::ServerWriter<v1::ArtifactChunk>* writer) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
   DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->GetCase(id).status()));
+  DEM_GRPC_RETURN_IF_ERROR(b_->store->GetCase(id).status());
   // Only what a worker's upload recorded, never a leftover or planted file of the folder.
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(ValidateArtifactName(req->name())));
+  DEM_GRPC_RETURN_IF_ERROR(ValidateArtifactName(req->name()));
   DEM_GRPC_ASSIGN(record, b_->store->GetArtifact(id, req->name()));
   DEM_GRPC_ASSIGN(reader, b_->artifacts->OpenReader(id, record));
   // The reader checks the recorded SHA-256 before it hands out the last bytes: a client never
@@ -346,12 +346,12 @@ grpc::Status JobServiceImpl::DownloadArtifact(grpc::ServerContext* ctx,
   do {
     const int64_t offset = reader->offset();
     Result<size_t> n = reader->Read(buf.data(), buf.size());
-    if (!n.ok()) return {grpc::StatusCode::DATA_LOSS, n.status().message()};
+    if (!n.ok()) return ToGrpcStatus(Status::DataLoss(n.status().message()));
     v1::ArtifactChunk chunk;
     chunk.set_data(buf.data(), *n);
     chunk.set_offset(offset);
     chunk.set_total_bytes(reader->size());
-    if (!writer->Write(chunk)) return {grpc::StatusCode::CANCELLED, "client went away"};
+    if (!writer->Write(chunk)) return ToGrpcStatus(Status::Cancelled("client went away"));
   } while (reader->offset() < reader->size());
   return grpc::Status::OK;
 }

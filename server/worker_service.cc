@@ -33,14 +33,14 @@ bool IsLowerHexDigest(const std::string& s) {
 grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseRequest* req,
                                       v1::LeaseResponse* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(CheckWorkerId(req->worker_id())));
+  DEM_GRPC_RETURN_IF_ERROR(CheckWorkerId(req->worker_id()));
   if (!(req->wait_s() >= 0 && req->wait_s() <= kMaxLeaseWaitS))
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "wait_s = " + std::to_string(req->wait_s()) + " is out of range; allowed [0, 30] s"};
+    return ToGrpcStatus(Status::InvalidArgument("wait_s = " + std::to_string(req->wait_s()) +
+                                                " is out of range; allowed [0, 30] s"));
   if (req->resumable_case_ids_size() > kMaxResumable)
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "resumable_case_ids has " + std::to_string(req->resumable_case_ids_size()) +
-                " ids; at most " + std::to_string(kMaxResumable)};
+    return ToGrpcStatus(Status::InvalidArgument("resumable_case_ids has " +
+                                                std::to_string(req->resumable_case_ids_size()) +
+                                                " ids; at most " + std::to_string(kMaxResumable)));
   std::vector<int64_t> preferred;
   for (int k = 0; k < req->resumable_case_ids_size(); ++k) {
     DEM_GRPC_ASSIGN(id, ParseId(req->resumable_case_ids(k), 'c',
@@ -51,7 +51,7 @@ grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseR
                         std::chrono::milliseconds(static_cast<int64_t>(req->wait_s() * 1000));
   uint64_t seen = b_->work.generation();
   while (true) {
-    if (b_->draining) return {grpc::StatusCode::UNAVAILABLE, "demd is shutting down"};
+    if (b_->draining) return ToGrpcStatus(Status::Unavailable("demd is shutting down"));
     DEM_GRPC_ASSIGN(leased, b_->store->LeaseNext(req->worker_id(), b_->now_ms(),
                                                  b_->options.lease_ms, preferred));
     if (leased.has_value()) {
@@ -68,7 +68,7 @@ grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseR
     }
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline || ctx->IsCancelled())
-      return {grpc::StatusCode::NOT_FOUND, "no queued case"};
+      return ToGrpcStatus(Status::NotFound("no queued case"));
     // A submission or requeue wakes us; the timeout also catches leases expiring elsewhere.
     b_->work.Wait(&seen, std::min(std::chrono::duration_cast<std::chrono::milliseconds>(
                                       deadline - now),
@@ -110,9 +110,9 @@ grpc::Status WorkerServiceImpl::StreamProgress(
     if (!stream->Write(reply)) break;
   }
   if (!closed && !ctx->IsCancelled())
-    return {grpc::StatusCode::DATA_LOSS,
-            "the progress stream ended without the worker's closing report (a message that did "
-            "not parse ends the reading like the end of the stream); reconnect and report again"};
+    return ToGrpcStatus(Status::DataLoss(
+        "the progress stream ended without the worker's closing report (a message that did "
+        "not parse ends the reading like the end of the stream); reconnect and report again"));
   return grpc::Status::OK;
 }
 
@@ -122,47 +122,47 @@ grpc::Status WorkerServiceImpl::Upload(const grpc::ServerContext& ctx,
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(ctx, Role::kWorker));
   v1::UploadChunk chunk;
   if (!reader->Read(&chunk))
-    return {grpc::StatusCode::INVALID_ARGUMENT, "an upload needs at least one chunk"};
+    return ToGrpcStatus(Status::InvalidArgument("an upload needs at least one chunk"));
   DEM_GRPC_ASSIGN(id, ParseId(chunk.case_id(), 'c', "case_id"));
   const std::string lease = chunk.lease_id();
   // Size and digest are required: without them a stream cut short, or a message that did not
   // parse (gRPC reads both like the end of the stream), would be stored as a shorter file.
   if (!chunk.has_total_bytes())
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "total_bytes: required in the first chunk (the whole file's size in bytes)"};
+    return ToGrpcStatus(Status::InvalidArgument(
+        "total_bytes: required in the first chunk (the whole file's size in bytes)"));
   const int64_t total = chunk.total_bytes();
   const std::string sha256 = chunk.sha256();
   if (!(total >= 0 && total <= kMaxArtifactBytes))
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "total_bytes = " + std::to_string(total) + " is out of range; allowed [0, 4 GiB]"};
+    return ToGrpcStatus(Status::InvalidArgument("total_bytes = " + std::to_string(total) +
+                                                " is out of range; allowed [0, 4 GiB]"));
   if (!IsLowerHexDigest(sha256))
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "sha256: required in the first chunk, 64 lower-case hex digits (the whole file's "
-            "SHA-256); got " + std::to_string(sha256.size()) + " characters"};
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(b_->store->CheckLease(id, lease)));
+    return ToGrpcStatus(Status::InvalidArgument(
+        "sha256: required in the first chunk, 64 lower-case hex digits (the whole file's "
+        "SHA-256); got " +
+        std::to_string(sha256.size()) + " characters"));
+  DEM_GRPC_RETURN_IF_ERROR(b_->store->CheckLease(id, lease));
   DEM_GRPC_ASSIGN(writer, b_->artifacts->Create(id, chunk.name()));
   do {
     if (chunk.data().size() > kMaxChunkBytes)
-      return {grpc::StatusCode::INVALID_ARGUMENT, "data: chunks must be at most 1 MiB"};
+      return ToGrpcStatus(Status::InvalidArgument("data: chunks must be at most 1 MiB"));
     if (writer->size() + static_cast<int64_t>(chunk.data().size()) > kMaxArtifactBytes)
-      return {grpc::StatusCode::INVALID_ARGUMENT, "an artifact must be at most 4 GiB"};
-    DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(writer->Append(chunk.data())));
+      return ToGrpcStatus(Status::InvalidArgument("an artifact must be at most 4 GiB"));
+    DEM_GRPC_RETURN_IF_ERROR(writer->Append(chunk.data()));
   } while (reader->Read(&chunk));
   DEM_GRPC_ASSIGN(record, writer->Seal());
   if (record.size_bytes != total)
-    return {grpc::StatusCode::DATA_LOSS,
-            "upload of \"" + record.name + "\" ended after " + std::to_string(record.size_bytes) +
-                " of its " + std::to_string(total) +
-                " bytes (the stream broke or a message did not parse); nothing was stored"};
+    return ToGrpcStatus(Status::DataLoss(
+        "upload of \"" + record.name + "\" ended after " + std::to_string(record.size_bytes) +
+        " of its " + std::to_string(total) +
+        " bytes (the stream broke or a message did not parse); nothing was stored"));
   if (record.sha256 != sha256)
-    return {grpc::StatusCode::DATA_LOSS, "upload of \"" + record.name +
-                                             "\": the bytes received have SHA-256 " +
-                                             record.sha256 + ", not the " + sha256 +
-                                             " announced; nothing was stored"};
+    return ToGrpcStatus(Status::DataLoss("upload of \"" + record.name +
+                                         "\": the bytes received have SHA-256 " + record.sha256 +
+                                         ", not the " + sha256 + " announced; nothing was stored"));
   // The rename happens under the store's lock, after the lease check of the same
   // transaction: a worker whose lease ended during the stream leaves the file alone.
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(
-      b_->store->PutArtifact(id, lease, record, [&] { return writer->Place(); })));
+  DEM_GRPC_RETURN_IF_ERROR(
+      b_->store->PutArtifact(id, lease, record, [&] { return writer->Place(); }));
   resp->set_size_bytes(record.size_bytes);
   resp->set_sha256(record.sha256);
   return grpc::Status::OK;
@@ -174,8 +174,8 @@ grpc::Status WorkerServiceImpl::Complete(grpc::ServerContext* ctx, const v1::Com
   DEM_GRPC_ASSIGN(id, ParseId(req->case_id(), 'c', "case_id"));
   v1::DepositResult result = req->result();
   result.DiscardUnknownFields();  // stored with the case, as the progress is
-  DEM_GRPC_RETURN_IF_ERROR(ToGrpcStatus(
-      b_->store->Complete(id, req->lease_id(), result.SerializeAsString(), b_->now_ms())));
+  DEM_GRPC_RETURN_IF_ERROR(
+      b_->store->Complete(id, req->lease_id(), result.SerializeAsString(), b_->now_ms()));
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
   spdlog::info("case {} succeeded on {} (attempt {}): runout {:.3f} m, stop {}", CaseId(id),
                rec.worker_id, rec.attempts, req->result().runout_m(), req->result().stop_reason());
@@ -204,9 +204,9 @@ grpc::Status WorkerServiceImpl::FinishedCases(grpc::ServerContext* ctx,
                                               v1::FinishedCasesReply* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
   if (req->case_ids_size() > kMaxResumable)
-    return {grpc::StatusCode::INVALID_ARGUMENT,
-            "case_ids has " + std::to_string(req->case_ids_size()) + " ids; at most " +
-                std::to_string(kMaxResumable)};
+    return ToGrpcStatus(Status::InvalidArgument("case_ids has " +
+                                                std::to_string(req->case_ids_size()) +
+                                                " ids; at most " + std::to_string(kMaxResumable)));
   std::vector<int64_t> ids;
   for (int k = 0; k < req->case_ids_size(); ++k) {
     DEM_GRPC_ASSIGN(id, ParseId(req->case_ids(k), 'c', "case_ids[" + std::to_string(k) + "]"));
