@@ -123,6 +123,19 @@ class SweepTest(ServiceCase):
             tol = 1e-9 * abs(v) + 1e-300
             self.assertAlmostEqual(float(api_scalars[k]), v, delta=tol, msg=k)
             self.assertAlmostEqual(float(csv_scalars[k]), v, delta=tol, msg=k)
+        # The structured parts under the API's names, with the same numbers.
+        api = first["result"]
+        for fit in ("fit_pos_x", "fit_neg_x"):
+            for k, v in api[fit].items():
+                if isinstance(v, str):  # NaN
+                    self.assertIsNone(rj[fit][k], fit + "." + k)
+                else:
+                    self.assertAlmostEqual(rj[fit][k], v, delta=1e-9 * abs(v) + 1e-300, msg=k)
+        self.assertEqual(set(rj["params"]), set(api["params"]))
+        for k, v in api["params"].items():
+            self.assertAlmostEqual(rj["params"][k], v, delta=1e-9 * abs(v), msg=k)
+        self.assertEqual(len(rj["bands"]), len(api["bands"]))
+        self.assertEqual(set(rj["bands"][0]), set(api["bands"][0]))
         self.assertEqual(row["stop_reason"], rj["stop_reason"])
         self.assertEqual(row["settle_reason"], rj["settle_reason"])
 

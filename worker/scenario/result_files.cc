@@ -172,6 +172,10 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   j.Field("stop_reason", Name(r.stop_reason));
   j.Field("settle_reason", Name(r.settle_reason));
   for (const auto& [k, v] : r.scalars) j.Field(k, v);
+  // The flank fits and the parameters under the API's names (DepositResult.fit_pos_x, ...,
+  // params) and, for a release, the names result.json had before (angle_fit_*, parameters).
+  WriteFlank(j, "fit_pos_x", d.pos_x);
+  WriteFlank(j, "fit_neg_x", d.neg_x);
   WriteFlank(j, "angle_fit_pos_x", d.pos_x);
   WriteFlank(j, "angle_fit_neg_x", d.neg_x);
   j.Key("bands").BeginArray();
@@ -189,9 +193,11 @@ Status WriteCaseFiles(const CaseFiles& f, const std::string& dir) {
   j.Field("coarse_volume_m3", f.flume->shapes.coarse_volume);
   j.Field("coarse_fine_volume_ratio", f.flume->shapes.ratio());
   j.EndObject();
-  j.Key("parameters").BeginObject();
-  for (const auto& [k, v] : ParamList(*f.params)) j.Field(k, v);
-  j.EndObject();
+  for (const char* key : {"params", "parameters"}) {
+    j.Key(key).BeginObject();
+    for (const auto& [k, v] : ParamList(*f.params)) j.Field(k, v);
+    j.EndObject();
+  }
   j.Key("preset_changes").BeginArray();
   for (const std::string& line : DescribeChanges(*f.params)) j.String(line);
   j.EndArray();
