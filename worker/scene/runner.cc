@@ -406,6 +406,70 @@ void PrintDone(FILE* f, const Simulation& sim, const RunSummary& summary) {
                  100 * st.other / st.total());
 }
 
+// Where the run stage's outputs are due next, on its clock (engine time t0 + t).
+struct RunSchedule {
+  double t0 = 0, next_row = 0, next_snapshot = INFINITY, next_checkpoint = INFINITY;
+};
+
+// Steps the run stage to its end time or time cap, to rest, or until the caller interrupts it,
+// writing its rows, snapshots and checkpoints when due; `point()` makes a resume point.
+Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
+                           ProgressMeter& meter, const RunnerOptions& options, RestDetector& rest,
+                           RunSchedule* at, ResumePoints& points,
+                           const std::function<Status()>& point) {
+  const OutputOptions& o = scene.outputs;
+  const RunStage& run = scene.run;
+  const double dt = sim.time_step();
+  const double cap = std::isfinite(run.time) ? run.time : run.max_time;
+  const StopReason cap_reason =
+      std::isfinite(run.time) ? StopReason::kEndTime : StopReason::kMaxTime;
+  const double rest_after = run.min_time >= 0 ? run.min_time : scene.LastWallEvent();
+  const double eps = 1e-9 * dt;
+  std::optional<StopReason> reason;
+  while (!reason) {
+    const double t_before = sim.time() - at->t0;
+    if (t_before >= cap - 0.5 * dt) {
+      reason = cap_reason;
+      break;
+    }
+    const bool row = t_before + dt >= at->next_row - eps;
+    if (row) sim.RequestContactStats();
+    sim.Step();
+    const double t = sim.time() - at->t0;
+    if (row && t >= at->next_row - eps) {
+      const StepStats st = sim.Stats();
+      if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
+      DEM_RETURN_IF_ERROR(out.WriteTimeseriesRow(t, st));
+      if (options.on_row) DEM_RETURN_IF_ERROR(options.on_row(t, sim, st));
+      at->next_row = NextMultiple(t, o.timeseries_interval);
+    }
+    if (t >= at->next_snapshot - eps) {
+      DEM_RETURN_IF_ERROR(out.WriteSnapshot(t, sim));
+      at->next_snapshot = NextMultiple(t, o.snapshot_interval);
+    }
+    if (t >= at->next_checkpoint - eps) {
+      DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
+      at->next_checkpoint = NextMultiple(t, o.checkpoint_interval);
+    }
+    if (run.at_rest && sim.step() % kEnergyCheckEvery == 0) {
+      bool bad = false;
+      const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
+      const bool at_rest = rest.Update(t, ke, &bad);
+      if (bad) return Unstable(t);
+      if (at_rest && t >= rest_after) reason = StopReason::kAtRest;
+    }
+    meter.Maybe(Phase::kRunning, t, cap, run.at_rest, sim);
+    if (reason) break;
+    if (points.Due()) DEM_RETURN_IF_ERROR(point());
+    // Last in the step (see Settle).
+    if (options.cancelled && sim.step() % kEnergyCheckEvery == 0 && options.cancelled()) {
+      reason = StopReason::kInterrupted;
+      if (points.enabled()) DEM_RETURN_IF_ERROR(point());
+    }
+  }
+  return *reason;
+}
+
 }  // namespace
 
 Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerOptions& options) {
@@ -443,7 +507,6 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
 
   summary.time_step = sim.time_step();
   summary.rayleigh_time = sim.rayleigh_time();
-  const double dt = sim.time_step();
   ProgressMeter meter(options.progress, o.progress_interval, sim, options.on_progress);
   if (options.progress != nullptr) PrintStart(options.progress, scene, sim, summary, resumed);
   // Makes a resume point of the current position. Before the run stage starts, `out` holds
@@ -491,84 +554,36 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     summary.settle_time = rs.settle_time;
   }
 
-  const RunStage& run = scene.run;
-  const double cap = std::isfinite(run.time) ? run.time : run.max_time;
-  const StopReason cap_reason = std::isfinite(run.time) ? StopReason::kEndTime : StopReason::kMaxTime;
-  const double rest_after = run.min_time >= 0 ? run.min_time : scene.LastWallEvent();
-  RestDetector rest(run.kinetic_energy_per_body, run.sustain);
-  double t0 = 0, next_row = 0;
-  double next_snapshot = o.snapshot_interval > 0 ? o.snapshot_interval : INFINITY;
-  double next_checkpoint = o.checkpoint_interval > 0 ? o.checkpoint_interval : INFINITY;
+  RestDetector rest(scene.run.kinetic_energy_per_body, scene.run.sustain);
+  RunSchedule at;
+  at.next_snapshot = o.snapshot_interval > 0 ? o.snapshot_interval : INFINITY;
+  at.next_checkpoint = o.checkpoint_interval > 0 ? o.checkpoint_interval : INFINITY;
   if (resumed && rs.stage == 1) {
-    t0 = rs.t0;
-    next_row = rs.next_row;
-    next_snapshot = rs.next_snapshot;
-    next_checkpoint = rs.next_checkpoint;
+    at = {rs.t0, rs.next_row, rs.next_snapshot, rs.next_checkpoint};
     rest.set_since(rs.run_rest_since);
   } else {
-    t0 = sim.time();
-    if (scene.settle.enabled) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, t0));
+    at.t0 = sim.time();
+    if (scene.settle.enabled) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, at.t0));
     DEM_RETURN_IF_ERROR(out.WriteSnapshot(0.0, sim));
   }
   rs.stage = 1;
   rs.settle_reason = Name(summary.settle_reason);
   rs.settle_steps = summary.settle_steps;
   rs.settle_time = summary.settle_time;
-  rs.t0 = t0;
+  rs.t0 = at.t0;
   auto run_point = [&]() -> Status {
-    rs.next_row = next_row;
-    rs.next_snapshot = next_snapshot;
-    rs.next_checkpoint = next_checkpoint;
+    rs.next_row = at.next_row;
+    rs.next_snapshot = at.next_snapshot;
+    rs.next_checkpoint = at.next_checkpoint;
     rs.run_rest_since = rest.since();
     return save_point();
   };
-
-  const double eps = 1e-9 * dt;
-  std::optional<StopReason> reason;
-  while (!reason) {
-    const double t_before = sim.time() - t0;
-    if (t_before >= cap - 0.5 * dt) {
-      reason = cap_reason;
-      break;
-    }
-    const bool row = t_before + dt >= next_row - eps;
-    if (row) sim.RequestContactStats();
-    sim.Step();
-    const double t = sim.time() - t0;
-    if (row && t >= next_row - eps) {
-      const StepStats st = sim.Stats();
-      if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
-      DEM_RETURN_IF_ERROR(out.WriteTimeseriesRow(t, st));
-      if (options.on_row) DEM_RETURN_IF_ERROR(options.on_row(t, sim, st));
-      next_row = NextMultiple(t, o.timeseries_interval);
-    }
-    if (t >= next_snapshot - eps) {
-      DEM_RETURN_IF_ERROR(out.WriteSnapshot(t, sim));
-      next_snapshot = NextMultiple(t, o.snapshot_interval);
-    }
-    if (t >= next_checkpoint - eps) {
-      DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
-      next_checkpoint = NextMultiple(t, o.checkpoint_interval);
-    }
-    if (run.at_rest && sim.step() % kEnergyCheckEvery == 0) {
-      bool bad = false;
-      const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
-      const bool at_rest = rest.Update(t, ke, &bad);
-      if (bad) return Unstable(t);
-      if (at_rest && t >= rest_after) reason = StopReason::kAtRest;
-    }
-    meter.Maybe(Phase::kRunning, t, cap, run.at_rest, sim);
-    if (reason) break;
-    if (points.Due()) DEM_RETURN_IF_ERROR(run_point());
-    // Last in the step (see Settle).
-    if (options.cancelled && sim.step() % kEnergyCheckEvery == 0 && options.cancelled()) {
-      reason = StopReason::kInterrupted;
-      if (points.enabled()) DEM_RETURN_IF_ERROR(run_point());
-    }
-  }
+  const Result<StopReason> reason =
+      RunLoop(scene, sim, out, meter, options, rest, &at, points, run_point);
+  if (!reason.ok()) return reason.status();
 
   // (Cancelled, the files are finished as they stand too: a resumed run overwrites them.)
-  const double t_end = sim.time() - t0;
+  const double t_end = sim.time() - at.t0;
   summary.stop_reason = *reason;
   summary.steps = sim.step();
   summary.simulated_time = t_end;
