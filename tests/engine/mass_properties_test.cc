@@ -3,6 +3,8 @@
 // overlapping equal spheres (volume by the lens formula, moments by slicing the union).
 #include <gtest/gtest.h>
 
+#include <cstring>
+
 #include <cmath>
 #include <string>
 
@@ -280,4 +282,28 @@ TEST(MassPropertiesTest, InvalidTemplatesNameTheField) {
 }
 
 }  // namespace
+// A template's properties are integrated once a process: a second request (another name, the
+// same spheres) gets the same bits, and another density is integrated afresh.
+TEST(MassPropertiesTest, ASecondRequestGetsTheSameBitsAndAnotherDensityItsOwn) {
+  ClumpTemplate t;
+  t.name = "first";
+  t.spheres = {{{0, 0, 0}, 0.5}, {{0.6, 0.1, 0}, 0.4}, {{0.2, 0.5, 0.3}, 0.3}};
+  auto a = ComputeMassProperties(t, kRho);
+  t.name = "second";
+  auto b = ComputeMassProperties(t, kRho);
+  ASSERT_TRUE(a.ok() && b.ok());
+  EXPECT_EQ(std::memcmp(&a->volume, &b->volume, sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(a->inertia.data(), b->inertia.data(), 9 * sizeof(double)), 0);
+  EXPECT_EQ(std::memcmp(a->axes.data(), b->axes.data(), 9 * sizeof(double)), 0);
+  auto c = ComputeMassProperties(t, 2 * kRho);
+  ASSERT_TRUE(c.ok());
+  EXPECT_DOUBLE_EQ(c->mass, 2 * a->mass);
+  EXPECT_DOUBLE_EQ(c->volume, a->volume);
+  // A refused template is refused every time, naming itself.
+  t.spheres[1].radius = -1;
+  auto bad = ComputeMassProperties(t, kRho);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.status().message().find("template second"), std::string::npos);
+}
+
 }  // namespace dem

@@ -2,6 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
 #include <utility>
 
 namespace dem {
@@ -44,6 +48,13 @@ Moments Integrate(const ClumpTemplate& t, int n_theta) {
   GaussLegendre(n_theta, &ct, &wt);
   const int n_phi = 2 * n_theta;
   const double w_phi = 2.0 * M_PI / n_phi;
+  // The azimuths' cosines and sines, once (the same values std::cos/std::sin give in the loop).
+  std::vector<double> cos_phi(n_phi), sin_phi(n_phi);
+  for (int b = 0; b < n_phi; ++b) {
+    const double phi = (b + 0.5) * w_phi;
+    cos_phi[b] = std::cos(phi);
+    sin_phi[b] = std::sin(phi);
+  }
   Moments out;
   std::vector<std::pair<double, double>> segs, next;
   for (size_t i = 0; i < t.spheres.size(); ++i) {
@@ -55,8 +66,7 @@ Moments Integrate(const ClumpTemplate& t, int n_theta) {
     for (int a = 0; a < n_theta; ++a) {
       const double cz = ct[a], sz = std::sqrt(std::max(0.0, 1.0 - cz * cz));
       for (int b = 0; b < n_phi; ++b) {
-        const double phi = (b + 0.5) * w_phi;
-        const Eigen::Vector3d u(sz * std::cos(phi), sz * std::sin(phi), cz);
+        const Eigen::Vector3d u(sz * cos_phi[b], sz * sin_phi[b], cz);
         segs.assign(1, {0.0, r_i});
         for (size_t j = 0; j < i && !segs.empty(); ++j) {
           const Eigen::Vector3d d = c - t.spheres[j].center;
@@ -120,10 +130,69 @@ Status ClumpTemplate::Validate() const {
   return Status::Ok();
 }
 
+namespace {
+
+Result<MassProperties> IntegrateMassProperties(const ClumpTemplate& t, double density,
+                                               double tolerance);
+
+// The properties computed so far in this process, by the exact bits of what they depend on
+// (the spheres, the density, the tolerance; not the name): a worker serving many cases of one
+// preset integrates each template once instead of once a case (2.7 s of a quick case's start).
+class MassPropertiesCache {
+ public:
+  static std::string Key(const ClumpTemplate& t, double density, double tolerance) {
+    std::string key;
+    auto put = [&key](double v) { key.append(reinterpret_cast<const char*>(&v), sizeof v); };
+    put(density);
+    put(tolerance);
+    for (const SphereSpec& s : t.spheres) {
+      put(s.center.x());
+      put(s.center.y());
+      put(s.center.z());
+      put(s.radius);
+    }
+    return key;
+  }
+  std::optional<MassProperties> Find(const std::string& key) {
+    std::lock_guard<std::mutex> lock(mu_);
+    auto it = map_.find(key);
+    if (it == map_.end()) return std::nullopt;
+    return it->second;
+  }
+  void Put(const std::string& key, const MassProperties& p) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (map_.size() >= kMaxEntries) map_.clear();
+    map_.emplace(key, p);
+  }
+
+ private:
+  static constexpr size_t kMaxEntries = 256;
+  std::mutex mu_;
+  std::map<std::string, MassProperties> map_;
+};
+
+MassPropertiesCache& Cache() {
+  static MassPropertiesCache* cache = new MassPropertiesCache;
+  return *cache;
+}
+
+}  // namespace
+
 Result<MassProperties> ComputeMassProperties(const ClumpTemplate& t, double density,
                                              double tolerance) {
   DEM_RETURN_IF_ERROR(t.Validate().WithPrefix("template " + t.name));
   if (!(density > 0)) return Status::InvalidArgument("density must be > 0 kg/m^3");
+  const std::string key = MassPropertiesCache::Key(t, density, tolerance);
+  if (std::optional<MassProperties> known = Cache().Find(key)) return *known;
+  Result<MassProperties> p = IntegrateMassProperties(t, density, tolerance);
+  if (p.ok()) Cache().Put(key, *p);
+  return p;
+}
+
+namespace {
+
+Result<MassProperties> IntegrateMassProperties(const ClumpTemplate& t, double density,
+                                               double tolerance) {
   double rmax = 0;
   for (const auto& s : t.spheres) rmax = std::max(rmax, s.radius);
   Moments m;
@@ -154,6 +223,8 @@ Result<MassProperties> ComputeMassProperties(const ClumpTemplate& t, double dens
   p.relative_error = change;
   return p;
 }
+
+}  // namespace
 
 Result<PreparedClump> PrepareClump(const ClumpTemplate& t, double density, double tolerance) {
   auto props = ComputeMassProperties(t, density, tolerance);
