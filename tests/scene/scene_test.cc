@@ -415,10 +415,13 @@ TEST(RunnerTest, ShortRunWritesEveryOutput) {
     EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
   }
   const std::string ts = ReadAll(dir + "/timeseries.csv");
-  EXPECT_EQ(ts.rfind("time_s,step,ke_trans_g0_J,ke_rot_g0_J,contacts_g0_g0,fn_mean_g0_g0_N,"
-                     "contacts_g0_wall,fn_mean_g0_wall_N,ke_total_J,max_speed_m_s\n",
-                     0),
-            0u);
+  // The walls' loads follow (tests/scene/wall_loads_test.cc), six columns per wall.
+  std::string header = "time_s,step,ke_trans_g0_J,ke_rot_g0_J,contacts_g0_g0,fn_mean_g0_g0_N,"
+                       "contacts_g0_wall,fn_mean_g0_wall_N,ke_total_J,max_speed_m_s";
+  for (const char* w : {"floor", "bin", "gate"})
+    for (const char* p : {"fx_N", "fy_N", "fz_N", "tx_N_m", "ty_N_m", "tz_N_m"})
+      header.append(",load_").append(w).append("_").append(p);
+  EXPECT_EQ(ts.rfind(header + "\n", 0), 0u) << ts.substr(0, ts.find('\n'));
   EXPECT_GE(std::count(ts.begin(), ts.end(), '\n'), 6);  // header + t = 0, 0.002, ... 0.01
   const std::string summary = ReadAll(dir + "/summary.json");
   EXPECT_NE(summary.find("\"stop_reason\": \"end_time\""), std::string::npos) << summary;
@@ -460,6 +463,30 @@ TEST(RunnerTest, ASinkRemovesWhatFallsThroughAndTheSummaryCountsIt) {
   EXPECT_NE(summary.find("{\"sink\": \"drain\", \"group\": 0, \"bodies\": 30, \"mass_kg\": "),
             std::string::npos)
       << summary;
+  // timeseries.csv counts them as they go: nothing before the lowest can have fallen 22 mm
+  // (0.067 s), never fewer than a row before, and all 30 (their whole mass) at the end.
+  std::istringstream ts(ReadAll(dir + "/timeseries.csv"));
+  std::string line;
+  std::getline(ts, line);
+  ASSERT_NE(line.find(",removed_g0_bodies,removed_g0_kg"), std::string::npos) << line;
+  ASSERT_EQ(line.rfind(",removed_g0_bodies,removed_g0_kg"),
+            line.size() - std::string(",removed_g0_bodies,removed_g0_kg").size());
+  long last = 0;
+  double t = 0, kg = 0;
+  int rows = 0;
+  while (std::getline(ts, line)) {
+    const size_t c2 = line.rfind(','), c1 = line.rfind(',', c2 - 1);
+    const long n = std::stol(line.substr(c1 + 1, c2 - c1 - 1));
+    t = std::stod(line.substr(0, line.find(',')));
+    kg = std::stod(line.substr(c2 + 1));
+    if (t < 0.06) EXPECT_EQ(n, 0) << line;
+    EXPECT_GE(n, last) << line;
+    last = n;
+    ++rows;
+  }
+  EXPECT_GT(rows, 90);
+  EXPECT_EQ(last, 30);
+  EXPECT_NEAR(kg, mass, 1e-8 * mass);
   std::filesystem::remove_all(dir);
 }
 

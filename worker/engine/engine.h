@@ -165,6 +165,12 @@ class Engine {
   // Walls' current state.
   std::vector<Vec3> wall_offset, wall_velocity;
   std::vector<uint8_t> wall_active;
+  // Loads on the walls (Simulation::TrackWallLoads): each wall's load point in its initial
+  // frame, each wall pair's share at the last step (summed in pair order after the parallel
+  // loop, so the figures do not depend on the thread count), and the sums.
+  bool track_wall_loads = false;
+  std::vector<Vec3> wall_load_point;
+  std::vector<WallLoad> wall_pair_load, wall_loads;
 
   // Neighbour lists and what they were built from.
   NeighborList pairs;       // sphere-sphere (half list)

@@ -197,6 +197,11 @@ void Engine::ComputeForces() {
 }
 
 void Engine::WallForces() {
+  const bool loads = track_wall_loads;
+  if (loads) {
+    std::fill(wall_loads.begin(), wall_loads.end(), WallLoad{});
+    if (wall_pair_load.size() < wall_pairs.size()) wall_pair_load.resize(wall_pairs.size());
+  }
   if (wall_pairs.size() == 0) return;
   const bool want_stats = stats_requested;
   const bool tensile = opt.allow_tensile_normal;
@@ -303,7 +308,22 @@ void Engine::WallForces() {
         s.load[i].f += cf.force;
         s.load[i].t += cf.torque_i;
         if (want_stats) acc[WallType(s.k[i].group)].Add(cf, g.n, g.overlap);
+        if (loads) {
+          // The wall takes -F and the opposite of the sphere's couple about its centre, so
+          // its moment about P is -((x_i - P) x F + torque_i): no contact point needed.
+          const Vec3 arm = xi - (wall_load_point[pr.wall] + wall_offset[pr.wall]);
+          wall_pair_load[k] = {-cf.force, -(Cross(arm, cf.force) + cf.torque_i)};
+        }
       }
+    }
+  }
+  if (loads) {
+    const long np = static_cast<long>(wall_pairs.size());
+    for (long k = 0; k < np; ++k) {
+      if (!wall_pairs.active[k]) continue;
+      WallLoad& w = wall_loads[prims[wall_pairs.other[k]].wall];
+      w.force += wall_pair_load[k].force;
+      w.torque += wall_pair_load[k].torque;
     }
   }
 }

@@ -156,6 +156,25 @@ int Simulation::FindWall(const std::string& name) const {
   return -1;
 }
 
+Status Simulation::TrackWallLoads(const std::vector<Vec3>& points) {
+  Engine& e = *engine_;
+  if (points.size() != e.walls.size())
+    return Status::InvalidArgument("TrackWallLoads: " + std::to_string(points.size()) +
+                                   " load points for " + std::to_string(e.walls.size()) +
+                                   " walls");
+  for (size_t w = 0; w < points.size(); ++w) {
+    const Vec3 p = points[w];
+    if (!std::isfinite(p.x) || !std::isfinite(p.y) || !std::isfinite(p.z))
+      return Status::InvalidArgument("wall " + e.walls[w].name + ": load point is not finite");
+  }
+  e.track_wall_loads = true;
+  e.wall_load_point = points;
+  e.wall_loads.assign(points.size(), WallLoad{});
+  return Status::Ok();
+}
+
+const std::vector<WallLoad>& Simulation::wall_loads() const { return engine_->wall_loads; }
+
 Status Simulation::Initialize() { return engine_->Initialize(); }
 void Simulation::Step() { engine_->Step(); }
 void Simulation::Run(long steps) {

@@ -104,6 +104,15 @@ struct SinkCount {
   double mass = 0;    // kg
 };
 
+// What the particles exert on one wall at one step: the sum over its contacts of the force on
+// the wall, and of its moment about the wall's load point (which moves with the wall), rolling
+// resistance's couples included. Contacts with the wall's primitives only; not kept in
+// checkpoints (each step recomputes it).
+struct WallLoad {
+  Vec3 force;   // N
+  Vec3 torque;  // N m, about the load point
+};
+
 class Engine;  // implementation (hot arrays, neighbour lists)
 
 class Simulation {
@@ -130,6 +139,12 @@ class Simulation {
   // Before or after Initialize; returns the sink's index.
   Result<int> AddSink(const Sink& sink);
   int FindWall(const std::string& name) const;  // -1 if none
+  // From the next step on, sums each wall's load (WallLoad) every step; `points[w]` is wall
+  // w's load point in its initial frame (m). One point per wall, finite; call after the walls
+  // are added (before or after Initialize).
+  Status TrackWallLoads(const std::vector<Vec3>& points);
+  // The loads at the last step, one per wall (zero for a removed wall); empty unless tracked.
+  const std::vector<WallLoad>& wall_loads() const;
 
   Status Initialize();
 

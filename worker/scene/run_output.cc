@@ -24,28 +24,68 @@ std::string PairName(int a, int b) {
   return g(a) + "_" + g(b);
 }
 
+// A CSV header field, quoted (RFC 4180) when it holds a comma, a quote or a line break.
+std::string CsvField(const std::string& s) {
+  if (s.find_first_of(",\"\r\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char ch : s) q += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+  return q + "\"";
+}
+
+void PutVec3(JsonWriter& j, std::string_view key, Vec3 v) {
+  j.Key(key).BeginArray().Number(v.x).Number(v.y).Number(v.z).EndArray();
+}
+
 }  // namespace
 
-RunOutput::RunOutput(const Scene& scene, double plane_half_size, std::string dir)
+void WallLoadTally::Add(double t, double dt, const WallLoad& load) {
+  impulse += dt * load.force;
+  angular_impulse += dt * load.torque;
+  span += dt;
+  total_impulse += dt * load.force;
+  total_angular_impulse += dt * load.torque;
+  const double f = Norm(load.force), m = Norm(load.torque);
+  if (f > peak_force) peak_force = f, peak_force_time = t, peak_force_vector = load.force;
+  if (m > peak_torque) peak_torque = m, peak_torque_time = t, peak_torque_vector = load.torque;
+}
+
+RunOutput::RunOutput(const Scene& scene, double plane_half_size, std::vector<Vec3> load_points,
+                     std::string dir)
     : dir_(std::move(dir)),
       groups_(scene.Groups()),
       vtp_(scene.outputs.vtp),
       csv_(scene.outputs.csv),
       walls_move_(scene.WallsMove()),
       has_walls_(!scene.walls.empty()),
-      plane_half_size_(plane_half_size) {}
+      has_sinks_(!scene.sinks.empty()),
+      plane_half_size_(plane_half_size),
+      load_points_(std::move(load_points)),
+      loads_(load_points_.size()) {
+  for (const WallSpec& w : scene.walls) wall_names_.push_back(w.name);
+}
+
+void RunOutput::AddWallLoads(double run_time, double dt, const std::vector<WallLoad>& loads) {
+  for (size_t w = 0; w < loads_.size() && w < loads.size(); ++w)
+    loads_[w].Add(run_time, dt, loads[w]);
+}
 
 RunOutput::~RunOutput() {
   if (timeseries_ != nullptr) std::fclose(timeseries_);
 }
 
 Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double plane_half_size,
+                                                   const std::vector<Vec3>& load_points,
                                                    const std::string& dir,
                                                    const Position* resume) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return Status::IoError(dir + ": cannot create the output directory: " + ec.message());
-  std::unique_ptr<RunOutput> out(new RunOutput(scene, plane_half_size, dir));
+  std::unique_ptr<RunOutput> out(new RunOutput(scene, plane_half_size, load_points, dir));
+  if (resume != nullptr && resume->loads.size() != out->loads_.size())
+    return Status::FailedPrecondition(dir + ": the resume point holds loads of " +
+                                      std::to_string(resume->loads.size()) + " walls, the scene " +
+                                      std::to_string(out->loads_.size()) +
+                                      "; start the run afresh");
   const std::string path = out->Path("timeseries.csv");
   if (resume != nullptr) {
     const auto size = std::filesystem::file_size(path, ec);
@@ -62,6 +102,7 @@ Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double pl
     out->snapshots_ = resume->snapshots;
     out->last_snapshot_time_ = resume->last_snapshot_time;
     out->pvd_ = resume->pvd;
+    out->loads_ = resume->loads;
     return out;
   }
   out->timeseries_ = std::fopen(path.c_str(), "w");
@@ -82,7 +123,21 @@ Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double pl
     const std::string p = PairName(g, PairTypeStats::kWallGroup);
     header += ",contacts_" + p + ",fn_mean_" + p + "_N";
   }
-  header += ",ke_total_J,max_speed_m_s\n";
+  header += ",ke_total_J,max_speed_m_s";
+  for (size_t w = 0; w < out->loads_.size(); ++w) {
+    for (const char* part : {"fx_N", "fy_N", "fz_N", "tx_N_m", "ty_N_m", "tz_N_m"}) {
+      std::string name = "load_";
+      name.append(out->wall_names_[w]).append("_").append(part);
+      header.append(",").append(CsvField(name));
+    }
+  }
+  if (out->has_sinks_) {
+    for (int g : out->groups_) {
+      const std::string gs = std::to_string(g);
+      header.append(",removed_g").append(gs).append("_bodies,removed_g").append(gs).append("_kg");
+    }
+  }
+  header += "\n";
   if (std::fputs(header.c_str(), out->timeseries_) < 0)
     return Status::IoError(path + ": write failed: " + std::strerror(errno));
   return out;
@@ -95,10 +150,11 @@ RunOutput::Position RunOutput::position() const {
   p.snapshots = snapshots_;
   p.last_snapshot_time = last_snapshot_time_;
   p.pvd = pvd_;
+  p.loads = loads_;
   return p;
 }
 
-Status RunOutput::WriteTimeseriesRow(double run_time, const StepStats& st) {
+Status RunOutput::WriteTimeseriesRow(double run_time, const StepStats& st, const Simulation& sim) {
   std::string row;
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.9g,%ld", run_time, st.step);
@@ -124,8 +180,29 @@ Status RunOutput::WriteTimeseriesRow(double run_time, const StepStats& st) {
   for (size_t i = 0; i < groups_.size(); ++i)
     for (size_t j = i; j < groups_.size(); ++j) pair(groups_[i], groups_[j]);
   for (int g : groups_) pair(g, PairTypeStats::kWallGroup);
-  std::snprintf(buf, sizeof buf, ",%.9g,%.9g\n", st.kinetic_energy, st.max_speed);
+  std::snprintf(buf, sizeof buf, ",%.9g,%.9g", st.kinetic_energy, st.max_speed);
   row += buf;
+  for (WallLoadTally& w : loads_) {
+    const double k = w.span > 0 ? 1.0 / w.span : 0.0;
+    const Vec3 f = k * w.impulse, m = k * w.angular_impulse;
+    std::snprintf(buf, sizeof buf, ",%.9g,%.9g,%.9g", f.x, f.y, f.z);
+    row += buf;
+    std::snprintf(buf, sizeof buf, ",%.9g,%.9g,%.9g", m.x, m.y, m.z);
+    row += buf;
+    w.impulse = w.angular_impulse = Vec3{};
+    w.span = 0;
+  }
+  if (has_sinks_) {
+    for (int g : groups_) {
+      long long n = 0;
+      double kg = 0;
+      for (const SinkCount& c : sim.removed())
+        if (c.group == g) n += c.bodies, kg += c.mass;
+      std::snprintf(buf, sizeof buf, ",%lld,%.9g", n, kg);
+      row += buf;
+    }
+  }
+  row += '\n';
   if (std::fputs(row.c_str(), timeseries_) < 0 || std::fflush(timeseries_) != 0)
     return Status::IoError(Path("timeseries.csv") + ": write failed: " + std::strerror(errno));
   return Status::Ok();
@@ -196,6 +273,24 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
                    static_cast<long long>(c.bodies), c.mass);
     }
     std::fprintf(f, "%s],\n", s.removed.empty() ? "" : "\n  ");
+  }
+  if (!loads_.empty()) {
+    JsonWriter j;
+    j.BeginArray();
+    for (size_t w = 0; w < loads_.size(); ++w) {
+      const WallLoadTally& t = loads_[w];
+      j.BeginObject().Field("wall", wall_names_[w]);
+      PutVec3(j, "load_point_m", load_points_[w]);
+      j.Field("peak_force_N", t.peak_force).Field("peak_force_time_s", t.peak_force_time);
+      PutVec3(j, "peak_force_vector_N", t.peak_force_vector);
+      j.Field("peak_torque_N_m", t.peak_torque).Field("peak_torque_time_s", t.peak_torque_time);
+      PutVec3(j, "peak_torque_vector_N_m", t.peak_torque_vector);
+      PutVec3(j, "impulse_N_s", t.total_impulse);
+      PutVec3(j, "angular_impulse_N_m_s", t.total_angular_impulse);
+      j.EndObject();
+    }
+    j.EndArray();
+    std::fprintf(f, "  \"wall_loads\": %s,\n", j.str().c_str());
   }
   std::fprintf(f, "  \"final_kinetic_energy_J\": %.17g\n}\n", s.final_kinetic_energy);
   const bool failed = std::ferror(f) != 0;

@@ -18,6 +18,20 @@ namespace dem::scene {
 
 struct RunSummary;
 
+// One wall's load over the run stage, from the engine's per-step WallLoad: what timeseries.csv
+// (the mean over each row's interval) and summary.json (the peaks, the impulses) report.
+struct WallLoadTally {
+  Vec3 impulse, angular_impulse;  // since the last row, N s and N m s
+  double span = 0;                // s since the last row
+  Vec3 total_impulse, total_angular_impulse;  // over the run stage
+  double peak_force = 0, peak_force_time = -1;  // largest |F| of any step, N, and when (s)
+  Vec3 peak_force_vector;
+  double peak_torque = 0, peak_torque_time = -1;  // largest |T|, N m, and when (s)
+  Vec3 peak_torque_vector;
+
+  void Add(double t, double dt, const WallLoad& load);
+};
+
 class RunOutput {
  public:
   // Where the files stood at some moment: enough to carry on writing them from there.
@@ -26,19 +40,27 @@ class RunOutput {
     int snapshots = 0;
     double last_snapshot_time = -1;
     std::vector<PvdEntry> pvd;
+    std::vector<WallLoadTally> loads;  // one per wall when the scene reports wall loads
   };
 
   // Creates `dir` if needed and opens timeseries.csv with its header; or, given `resume`,
   // cuts timeseries.csv back to the position's length and appends to it (the snapshots after
-  // the position are overwritten as the run reaches them again).
+  // the position are overwritten as the run reaches them again). `load_points`: each wall's
+  // load point (as the engine tracks them), for the summary.
   static Result<std::unique_ptr<RunOutput>> Open(const Scene& scene, double plane_half_size,
+                                                 const std::vector<Vec3>& load_points,
                                                  const std::string& dir,
                                                  const Position* resume = nullptr);
   ~RunOutput();
   RunOutput(const RunOutput&) = delete;
   RunOutput& operator=(const RunOutput&) = delete;
 
-  Status WriteTimeseriesRow(double run_time, const StepStats& stats);
+  // Adds the last step's wall loads (of duration dt, ending at run time t) to the tallies.
+  void AddWallLoads(double run_time, double dt, const std::vector<WallLoad>& loads);
+  bool tracks_wall_loads() const { return !load_points_.empty(); }
+  // A row: energies and contacts from `stats`, the walls' mean loads since the last row, and
+  // (with sinks) what they have removed so far, from `sim`.
+  Status WriteTimeseriesRow(double run_time, const StepStats& stats, const Simulation& sim);
   // Particles (vtp and/or csv), walls and the updated snapshots.pvd.
   Status WriteSnapshot(double run_time, const Simulation& sim);
   // checkpoint.bin, replaced atomically.
@@ -51,13 +73,17 @@ class RunOutput {
   double last_snapshot_time() const { return last_snapshot_time_; }
 
  private:
-  RunOutput(const Scene& scene, double plane_half_size, std::string dir);
+  RunOutput(const Scene& scene, double plane_half_size, std::vector<Vec3> load_points,
+            std::string dir);
   std::string Path(const std::string& name) const { return dir_ + "/" + name; }
 
   std::string dir_;
   std::vector<int> groups_;
-  bool vtp_, csv_, walls_move_, has_walls_;
+  bool vtp_, csv_, walls_move_, has_walls_, has_sinks_;
   double plane_half_size_;
+  std::vector<std::string> wall_names_;
+  std::vector<Vec3> load_points_;  // empty: no wall loads reported
+  std::vector<WallLoadTally> loads_;
   FILE* timeseries_ = nullptr;
   std::vector<PvdEntry> pvd_;
   int snapshots_ = 0;

@@ -131,7 +131,19 @@ struct ResumeState {
   std::string checkpoint;  // the engine checkpoint's file name, beside the state
 };
 
-constexpr char kResumeMagic[] = "demsvc-resume-1\n";
+// 2: the walls' load tallies joined the output position.
+constexpr char kResumeMagic[] = "demsvc-resume-2\n";
+
+void PutVec3(ByteWriter& b, Vec3 v) {
+  b.Put(v.x);
+  b.Put(v.y);
+  b.Put(v.z);
+}
+void GetVec3(ByteReader& r, Vec3* v) {
+  r.Get(v->x);
+  r.Get(v->y);
+  r.Get(v->z);
+}
 constexpr const char* kResumeStateFile = "resume_state.bin";
 
 std::string Encode(const ResumeState& st) {
@@ -155,6 +167,14 @@ std::string Encode(const ResumeState& st) {
     b.Put(e.time);
     b.PutString(e.file);
     b.Put(static_cast<int32_t>(e.part));
+  }
+  b.Put(static_cast<uint64_t>(st.out.loads.size()));
+  for (const WallLoadTally& w : st.out.loads) {
+    for (Vec3 v : {w.impulse, w.angular_impulse, w.total_impulse, w.total_angular_impulse,
+                   w.peak_force_vector, w.peak_torque_vector})
+      PutVec3(b, v);
+    for (double v : {w.span, w.peak_force, w.peak_force_time, w.peak_torque, w.peak_torque_time})
+      b.Put(v);
   }
   b.PutString(st.caller);
   b.PutString(st.checkpoint);
@@ -196,9 +216,21 @@ Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
     e.part = part;
     st.out.pvd.push_back(e);
   }
+  uint64_t nl = 0;
+  r.Get(nl);
+  for (uint64_t k = 0; r.ok() && k < nl && k < 1000000; ++k) {
+    WallLoadTally w;
+    for (Vec3* v : {&w.impulse, &w.angular_impulse, &w.total_impulse, &w.total_angular_impulse,
+                    &w.peak_force_vector, &w.peak_torque_vector})
+      GetVec3(r, v);
+    for (double* v : {&w.span, &w.peak_force, &w.peak_force_time, &w.peak_torque,
+                      &w.peak_torque_time})
+      r.Get(*v);
+    st.out.loads.push_back(w);
+  }
   r.GetString(st.caller);
   r.GetString(st.checkpoint);
-  if (!r.ok() || !r.at_end() || (st.stage != 0 && st.stage != 1) ||
+  if (!r.ok() || !r.at_end() || nl != st.out.loads.size() || (st.stage != 0 && st.stage != 1) ||
       st.checkpoint.find('/') != std::string::npos)
     return Status::InvalidArgument(path + ": resume point is truncated or corrupt");
   return st;
@@ -436,10 +468,11 @@ Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
     if (row) sim.RequestContactStats();
     sim.Step();
     const double t = sim.time() - at->t0;
+    if (out.tracks_wall_loads()) out.AddWallLoads(t, dt, sim.wall_loads());
     if (row && t >= at->next_row - eps) {
       const StepStats st = sim.Stats();
       if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
-      DEM_RETURN_IF_ERROR(out.WriteTimeseriesRow(t, st));
+      DEM_RETURN_IF_ERROR(out.WriteTimeseriesRow(t, st, sim));
       if (options.on_row) DEM_RETURN_IF_ERROR(options.on_row(t, sim, st));
       at->next_row = NextMultiple(t, o.timeseries_interval);
     }
@@ -500,8 +533,9 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     points.RemoveAll();
   }
 
-  Result<std::unique_ptr<RunOutput>> opened = RunOutput::Open(
-      scene, built->plane_half_size, options.out_dir, resumed && rs.stage == 1 ? &rs.out : nullptr);
+  Result<std::unique_ptr<RunOutput>> opened =
+      RunOutput::Open(scene, built->plane_half_size, built->load_points, options.out_dir,
+                      resumed && rs.stage == 1 ? &rs.out : nullptr);
   if (!opened.ok()) return opened.status();
   RunOutput& out = **opened;
 

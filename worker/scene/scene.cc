@@ -208,7 +208,7 @@ Status ParseStages(const JsonNode& node, Scene* scene) {
 Status ParseOutputs(const JsonNode& node, OutputOptions* o) {
   DEM_SCENE_OPEN(r, node,
                  {"timeseries_interval", "snapshot_interval", "formats", "checkpoint_interval",
-                  "plane_half_size", "progress_interval"});
+                  "plane_half_size", "progress_interval", "wall_loads"});
   DEM_RETURN_IF_ERROR(
       r.Number("timeseries_interval", NumberRange::Positive("s"), &o->timeseries_interval));
   DEM_RETURN_IF_ERROR(
@@ -219,6 +219,7 @@ Status ParseOutputs(const JsonNode& node, OutputOptions* o) {
       r.Number("plane_half_size", NumberRange::NonNegative("m"), &o->plane_half_size));
   DEM_RETURN_IF_ERROR(
       r.Number("progress_interval", NumberRange::Positive("s"), &o->progress_interval));
+  DEM_RETURN_IF_ERROR(r.Bool("wall_loads", &o->wall_loads));
   if (std::optional<JsonNode> n = r.Get("formats")) {
     DEM_SCENE_ASSIGN(std::vector<JsonNode> items, n->Array());
     o->vtp = o->csv = false;

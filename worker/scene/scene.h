@@ -48,6 +48,10 @@ struct WallSpec {
   double scale = 1.0;           // mesh: factor applied to the STL's coordinates
   Vec3 translate;               // mesh: added after scaling, m
   WallMotion motion;            // times relative to the start of the run stage
+  // The point the wall's torque is reported about (m, in its initial frame, moving with it);
+  // without one, the centre of the box around the wall's corners (a plane: its point).
+  bool has_load_point = false;
+  Vec3 load_point;
   std::string where;            // "<source>: walls[i]" for messages raised at build time
 };
 
@@ -100,6 +104,7 @@ struct OutputOptions {
   double checkpoint_interval = 0;     // s; 0 = no checkpoints
   double plane_half_size = 0;         // m, size of planes in walls .vtp; 0 = from the scene
   double progress_interval = 2.0;     // s of wall-clock time between progress lines
+  bool wall_loads = true;             // force and torque on each wall in timeseries and summary
 };
 
 struct Scene {

@@ -32,6 +32,34 @@ Result<int> AddWallGeometry(const WallSpec& w, int material, Simulation* sim) {
   return Status::Internal("unknown wall type");
 }
 
+// The default load point of wall `w`: the centre of the box around its primitives' corners (a
+// plane: its point).
+Vec3 DefaultLoadPoint(const Simulation& sim, int w) {
+  const Wall& wall = sim.walls()[w];
+  Vec3 lo{INFINITY, INFINITY, INFINITY}, hi{-INFINITY, -INFINITY, -INFINITY};
+  auto take = [&](Vec3 p) {
+    lo = {std::min(lo.x, p.x), std::min(lo.y, p.y), std::min(lo.z, p.z)};
+    hi = {std::max(hi.x, p.x), std::max(hi.y, p.y), std::max(hi.z, p.z)};
+  };
+  for (int k = wall.first_primitive; k < wall.first_primitive + wall.num_primitives; ++k) {
+    const WallPrimitive& p = sim.primitives()[k];
+    switch (p.kind) {
+      case PrimitiveKind::kPlane:
+        take(p.a);
+        break;
+      case PrimitiveKind::kRectangle:
+        for (double su : {-1.0, 1.0})
+          for (double sv : {-1.0, 1.0}) take(p.a + su * p.b + sv * p.c);
+        break;
+      case PrimitiveKind::kTriangle:
+        take(p.a), take(p.b), take(p.c);
+        break;
+    }
+  }
+  if (!(lo.x <= hi.x)) return {};
+  return 0.5 * (lo + hi);
+}
+
 // A wall that holds still at the schedule's t = 0 offset (used while settling).
 WallMotion HeldAtStart(const WallMotion& m) {
   WallMotion held;
@@ -190,6 +218,17 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     DEM_RETURN_IF_ERROR(sim.SetWallMotion(*id, motion).WithPrefix(w.where));
     built.wall_ids.push_back(*id);
     built.run_motions.push_back(w.motion);
+  }
+
+  if (scene.outputs.wall_loads && !scene.walls.empty()) {
+    std::vector<Vec3> points(sim.walls().size());
+    for (size_t i = 0; i < scene.walls.size(); ++i) {
+      const int id = built.wall_ids[i];
+      points[id] = scene.walls[i].has_load_point ? scene.walls[i].load_point
+                                                 : DefaultLoadPoint(sim, id);
+    }
+    DEM_RETURN_IF_ERROR(sim.TrackWallLoads(points).WithPrefix(scene.source));
+    built.load_points = points;
   }
 
   for (size_t i = 0; i < scene.sinks.size(); ++i) {

@@ -28,6 +28,8 @@ struct BuiltScene {
   std::vector<WallMotion> run_motions;     // scene.walls[i]'s schedule, run-stage clock
   std::vector<PlacementReport> insertion;  // one per scene.insertion block
   double plane_half_size = 1.0;            // m, for drawing planes
+  // scene.walls[i]'s load point (m, initial frame) when the scene reports wall loads, else empty.
+  std::vector<Vec3> load_points;
 };
 
 // Errors are InvalidArgument (or the STL reader's NotFound/IoError) prefixed with the scene

@@ -51,7 +51,7 @@ Status ParseWall(const JsonNode& node, const Scene& scene, int index, WallSpec* 
   if (type == nullptr || !type->is_string()) {
     return node.Error("\"type\" is required: one of \"plane\", \"rectangle\", \"box\", \"mesh\"");
   }
-  std::vector<std::string_view> keys = {"name", "type", "material", "motion"};
+  std::vector<std::string_view> keys = {"name", "type", "material", "motion", "load_point"};
   const std::string& t = type->string();
   if (t == "plane") {
     w->type = WallType::kPlane;
@@ -118,6 +118,8 @@ Status ParseWall(const JsonNode& node, const Scene& scene, int index, WallSpec* 
     }
   }
   if (std::optional<JsonNode> n = r.Get("motion")) DEM_RETURN_IF_ERROR(ParseMotion(*n, &w->motion));
+  w->has_load_point = r.Has("load_point");
+  DEM_RETURN_IF_ERROR(ReadVec3(r, "load_point", false, &w->load_point));
   return Status::Ok();
 }
 
