@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -203,6 +205,13 @@ TEST(StlReader, ErrorsNameTheFileAndThePlace) {
   Result<TriangleMesh> r = ReadStl(missing);
   ExpectError(r, {missing, "no such file"});
   EXPECT_EQ(r.status().code(), Status::Code::kNotFound);
+  // A device is refused before it is read: /dev/zero had been read until memory ran out.
+  ExpectError(ReadStl("/dev/zero"), {"/dev/zero: not a regular file"});
+  // Past 1e9 bytes (20 million triangles), refused by its size (a sparse file: nothing written).
+  const std::string huge = TempPath("huge.stl");
+  std::filesystem::resize_file(WriteFile("huge.stl", "solid x\n"), 1000000085);
+  ExpectError(ReadStl(huge), {huge + ": 1000000085 bytes; an STL file of at most 1000000084"});
+  std::filesystem::remove(huge);
 
   // Line 5 is the second vertex.
   std::string text = AsciiStl(kSquare);

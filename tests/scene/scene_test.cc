@@ -479,7 +479,9 @@ TEST(RunnerTest, ASinkRemovesWhatFallsThroughAndTheSummaryCountsIt) {
     const long n = std::stol(line.substr(c1 + 1, c2 - c1 - 1));
     t = std::stod(line.substr(0, line.find(',')));
     kg = std::stod(line.substr(c2 + 1));
-    if (t < 0.06) EXPECT_EQ(n, 0) << line;
+    if (t < 0.06) {
+      EXPECT_EQ(n, 0) << line;
+    }
     EXPECT_GE(n, last) << line;
     last = n;
     ++rows;

@@ -302,11 +302,22 @@ Result<TriangleMesh> Weld(const std::string& path, const std::vector<RawTriangle
   return mesh;
 }
 
+// 20 million binary triangles (50 bytes each) and the header: more than a worker should hold
+// for one wall.
+constexpr std::uintmax_t kMaxStlBytes = 1000000084;
+
 Result<std::string> ReadAll(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return Status::NotFound(path + ": no such file");
   if (std::filesystem::is_directory(path, ec))
     return Status::IoError(path + ": is a directory, not an STL file");
+  // A device or a pipe ("/dev/zero", "/dev/stdin") would be read without end or block.
+  if (!std::filesystem::is_regular_file(path, ec))
+    return Status::InvalidArgument(path + ": not a regular file, not an STL file");
+  const std::uintmax_t size = std::filesystem::file_size(path, ec);
+  if (!ec && size > kMaxStlBytes)
+    return Status::InvalidArgument(path + ": " + std::to_string(size) + " bytes; an STL file of at most " +
+                                   std::to_string(kMaxStlBytes) + " bytes (20 million triangles) is read");
   std::ifstream f(path, std::ios::binary);
   if (!f) return Status::IoError(path + ": cannot open for reading");
   std::ostringstream s;

@@ -24,6 +24,13 @@ Eigen::Vector3d ToEigen(Vec3 v) { return {v.x, v.y, v.z}; }
 
 }  // namespace
 
+void BodyPlacer::AddObstacle(const Eigen::Vector3d& center, double bounding_radius) {
+  const Cell c = CellOf(center);
+  grid_[Key(c.i, c.j, c.k)].push_back(static_cast<int>(centers_.size()));
+  centers_.push_back(center);
+  radii_.push_back(bounding_radius);
+}
+
 BodyPlacer::BodyPlacer(std::vector<WallPrimitive> walls, double max_bounding_radius)
     : walls_(std::move(walls)), cell_(std::max(2.0 * max_bounding_radius, 1e-12)) {
   for (const WallPrimitive& p : walls_) {

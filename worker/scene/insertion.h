@@ -76,6 +76,10 @@ class BodyPlacer {
   Status Place(const PlacementRequest& request, std::vector<BodyInit>* out,
                PlacementReport* report);
 
+  // A body placed by other means (an imported one) that later requests must keep clear of:
+  // its centre of mass and bounding radius, m.
+  void AddObstacle(const Eigen::Vector3d& center, double bounding_radius);
+
   // Number of bodies placed so far by all calls.
   long placed() const { return static_cast<long>(centers_.size()); }
 

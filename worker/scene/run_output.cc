@@ -49,17 +49,16 @@ void WallLoadTally::Add(double t, double dt, const WallLoad& load) {
   if (m > peak_torque) peak_torque = m, peak_torque_time = t, peak_torque_vector = load.torque;
 }
 
-RunOutput::RunOutput(const Scene& scene, double plane_half_size, std::vector<Vec3> load_points,
-                     std::string dir)
+RunOutput::RunOutput(const Scene& scene, const BuiltScene& built, std::string dir)
     : dir_(std::move(dir)),
-      groups_(scene.Groups()),
+      groups_(built.groups),
       vtp_(scene.outputs.vtp),
       csv_(scene.outputs.csv),
       walls_move_(scene.WallsMove()),
       has_walls_(!scene.walls.empty()),
       has_sinks_(!scene.sinks.empty()),
-      plane_half_size_(plane_half_size),
-      load_points_(std::move(load_points)),
+      plane_half_size_(built.plane_half_size),
+      load_points_(built.load_points),
       loads_(load_points_.size()) {
   for (const WallSpec& w : scene.walls) wall_names_.push_back(w.name);
 }
@@ -73,14 +72,13 @@ RunOutput::~RunOutput() {
   if (timeseries_ != nullptr) std::fclose(timeseries_);
 }
 
-Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, double plane_half_size,
-                                                   const std::vector<Vec3>& load_points,
+Result<std::unique_ptr<RunOutput>> RunOutput::Open(const Scene& scene, const BuiltScene& built,
                                                    const std::string& dir,
                                                    const Position* resume) {
   std::error_code ec;
   std::filesystem::create_directories(dir, ec);
   if (ec) return Status::IoError(dir + ": cannot create the output directory: " + ec.message());
-  std::unique_ptr<RunOutput> out(new RunOutput(scene, plane_half_size, load_points, dir));
+  std::unique_ptr<RunOutput> out(new RunOutput(scene, built, dir));
   if (resume != nullptr && resume->loads.size() != out->loads_.size())
     return Status::FailedPrecondition(dir + ": the resume point holds loads of " +
                                       std::to_string(resume->loads.size()) + " walls, the scene " +

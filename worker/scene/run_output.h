@@ -13,6 +13,7 @@
 #include "worker/engine/snapshot_writer.h"
 #include "model/status.h"
 #include "worker/scene/scene.h"
+#include "worker/scene/scene_builder.h"
 
 namespace dem::scene {
 
@@ -45,10 +46,9 @@ class RunOutput {
 
   // Creates `dir` if needed and opens timeseries.csv with its header; or, given `resume`,
   // cuts timeseries.csv back to the position's length and appends to it (the snapshots after
-  // the position are overwritten as the run reaches them again). `load_points`: each wall's
-  // load point (as the engine tracks them), for the summary.
-  static Result<std::unique_ptr<RunOutput>> Open(const Scene& scene, double plane_half_size,
-                                                 const std::vector<Vec3>& load_points,
+  // the position are overwritten as the run reaches them again). From `built`: the bodies'
+  // groups, the walls' load points and the planes' drawing size.
+  static Result<std::unique_ptr<RunOutput>> Open(const Scene& scene, const BuiltScene& built,
                                                  const std::string& dir,
                                                  const Position* resume = nullptr);
   ~RunOutput();
@@ -73,8 +73,7 @@ class RunOutput {
   double last_snapshot_time() const { return last_snapshot_time_; }
 
  private:
-  RunOutput(const Scene& scene, double plane_half_size, std::vector<Vec3> load_points,
-            std::string dir);
+  RunOutput(const Scene& scene, const BuiltScene& built, std::string dir);
   std::string Path(const std::string& name) const { return dir_ + "/" + name; }
 
   std::string dir_;

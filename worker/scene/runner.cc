@@ -534,7 +534,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   }
 
   Result<std::unique_ptr<RunOutput>> opened =
-      RunOutput::Open(scene, built->plane_half_size, built->load_points, options.out_dir,
+      RunOutput::Open(scene, *built, options.out_dir,
                       resumed && rs.stage == 1 ? &rs.out : nullptr);
   if (!opened.ok()) return opened.status();
   RunOutput& out = **opened;

@@ -77,6 +77,14 @@ struct InsertionBlock {
   long max_attempts = 10000;  // random tries per body before giving up
   bool random_orientation = true;
   bool lattice = false;       // "packing": "lattice" (see PlacementRequest::lattice)
+  // An imported block ("file"): bodies read from a CSV file (body_import.h) instead of placed;
+  // then only name, translate, group (when group_set) and keep_velocities apply.
+  std::string file;  // resolved against the scene file's directory; empty: a placed block
+  Eigen::Vector3d translate = Eigen::Vector3d::Zero();  // m, added to every imported position
+  bool group_set = false;       // "group" given: every imported body takes `group`
+  int group = 0;
+  bool keep_velocities = true;  // false: imported bodies start at rest
+  bool imported() const { return !file.empty(); }
 };
 
 struct SettleStage {

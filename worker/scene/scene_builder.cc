@@ -4,10 +4,12 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <set>
 
 #include "worker/engine/engine.h"
 #include "model/limits.h"
 #include "worker/engine/stl_reader.h"
+#include "worker/scene/body_import.h"
 #include "worker/scene/json_reader.h"
 
 namespace dem::scene {
@@ -93,8 +95,24 @@ std::string Short(double v) {
 // stages at the engine's step (the Rayleigh time of the smallest sphere, or the scene's own).
 // A hostile or mistaken scene (a million 10,000-sphere clumps) ran the worker out of memory.
 Status CheckSceneSize(const Scene& scene, const Simulation& sim,
-                      const std::vector<int>& template_ids) {
+                      const std::vector<int>& template_ids,
+                      const std::vector<std::vector<BodyInit>>& imported) {
   double spheres = 0, t_min = std::numeric_limits<double>::infinity();
+  std::vector<bool> used(template_ids.size(), false);
+  for (const std::vector<BodyInit>& block : imported) {
+    for (const BodyInit& body : block) {
+      spheres += static_cast<double>(sim.prepared_template(body.template_id).radii.size());
+      for (size_t ti = 0; ti < template_ids.size(); ++ti)
+        if (template_ids[ti] == body.template_id) used[ti] = true;
+    }
+  }
+  for (size_t ti = 0; ti < template_ids.size(); ++ti) {
+    if (!used[ti]) continue;
+    const int mi = scene.FindMaterial(scene.templates[ti].material);
+    const Material& m = scene.materials[mi >= 0 ? mi : 0];
+    for (double r : sim.prepared_template(template_ids[ti]).radii)
+      t_min = std::min(t_min, RayleighTime(r, m.density, m.shear_modulus, m.poisson_ratio));
+  }
   for (const InsertionBlock& b : scene.insertion) {
     for (const InsertionComponent& c : b.components) {
       const int ti = scene.FindTemplate(c.template_name);
@@ -126,7 +144,17 @@ Status CheckSceneSize(const Scene& scene, const Simulation& sim,
   return Status::Ok();
 }
 
+// "scene.json: insertion[1] (fill)", or without the name when it is the default one.
+std::string BlockName(const Scene& scene, size_t i) {
+  const InsertionBlock& b = scene.insertion[i];
+  if (b.name == "insertion[" + std::to_string(i) + "]") return scene.source + ": " + b.name;
+  return scene.source + ": insertion[" + std::to_string(i) + "] (" + b.name + ")";
+}
+
+// Places the blocks in order: imported ones as read (obstacles to the blocks after them), the
+// others at random or on a lattice clear of everything before them.
 Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
+                    std::vector<std::vector<BodyInit>> imported,
                     const std::function<bool()>& cancelled, BuiltScene* built) {
   Simulation& sim = *built->sim;
   // Wall primitives where they stand at t = 0 of the run (and all through settling).
@@ -140,6 +168,9 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
     }
   }
   double max_radius = 0;
+  for (const std::vector<BodyInit>& block : imported)
+    for (const BodyInit& body : block)
+      max_radius = std::max(max_radius, sim.prepared_template(body.template_id).bounding_radius);
   for (const InsertionBlock& b : scene.insertion) {
     for (const InsertionComponent& c : b.components) {
       const int t = template_ids[scene.FindTemplate(c.template_name)];
@@ -150,10 +181,21 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
   std::vector<BodyInit> bodies;
   for (size_t i = 0; i < scene.insertion.size(); ++i) {
     const InsertionBlock& b = scene.insertion[i];
+    if (b.imported()) {
+      PlacementReport report;
+      for (const BodyInit& body : imported[i]) {
+        const PreparedClump& pc = sim.prepared_template(body.template_id);
+        placer.AddObstacle(body.position, pc.bounding_radius);
+        report.mass += pc.props.mass;
+      }
+      report.bodies = static_cast<long>(imported[i].size());
+      bodies.insert(bodies.end(), imported[i].begin(), imported[i].end());
+      imported[i] = {};
+      built->insertion.push_back(report);
+      continue;
+    }
     PlacementRequest req;
-    req.name = scene.source + ": " + b.name;
-    if (b.name != "insertion[" + std::to_string(i) + "]")
-      req.name = scene.source + ": insertion[" + std::to_string(i) + "] (" + b.name + ")";
+    req.name = BlockName(scene, i);
     for (const InsertionComponent& c : b.components) {
       const int ti = scene.FindTemplate(c.template_name);
       const int t = template_ids[ti];
@@ -178,10 +220,13 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
     DEM_RETURN_IF_ERROR(placer.Place(req, &bodies, &report));
     built->insertion.push_back(report);
   }
+  std::set<int> groups;
   for (const BodyInit& body : bodies) {
     Result<int> id = sim.AddBody(body);
     if (!id.ok()) return id.status().WithPrefix(scene.source + ": insertion");
+    groups.insert(body.group);
   }
+  built->groups.assign(groups.begin(), groups.end());
   return Status::Ok();
 }
 
@@ -235,8 +280,17 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     Result<int> id = sim.AddSink(scene.sinks[i]);
     if (!id.ok()) return id.status().WithPrefix(scene.source + ": sinks[" + std::to_string(i) + "]");
   }
-  DEM_RETURN_IF_ERROR(CheckSceneSize(scene, sim, template_ids));
-  DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, cancelled, &built));
+  // Imported blocks are read before anything is placed: their bodies count in the size check.
+  std::vector<std::vector<BodyInit>> imported(scene.insertion.size());
+  for (size_t i = 0; i < scene.insertion.size(); ++i) {
+    if (!scene.insertion[i].imported()) continue;
+    Result<std::vector<BodyInit>> read =
+        ImportBodies(scene, scene.insertion[i], BlockName(scene, i), template_ids, sim);
+    if (!read.ok()) return read.status();
+    imported[i] = std::move(*read);
+  }
+  DEM_RETURN_IF_ERROR(CheckSceneSize(scene, sim, template_ids, imported));
+  DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, std::move(imported), cancelled, &built));
   DEM_RETURN_IF_ERROR(sim.Initialize().WithPrefix(scene.source));
   built.plane_half_size = PlaneHalfSize(scene);
   return built;

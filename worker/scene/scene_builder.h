@@ -27,6 +27,7 @@ struct BuiltScene {
   std::vector<int> wall_ids;               // engine wall id of scene.walls[i]
   std::vector<WallMotion> run_motions;     // scene.walls[i]'s schedule, run-stage clock
   std::vector<PlacementReport> insertion;  // one per scene.insertion block
+  std::vector<int> groups;                 // the bodies' groups, ascending (imported included)
   double plane_half_size = 1.0;            // m, for drawing planes
   // scene.walls[i]'s load point (m, initial frame) when the scene reports wall loads, else empty.
   std::vector<Vec3> load_points;

@@ -164,7 +164,25 @@ Status ParseComponents(const ObjectReader& r, const Scene& scene, int group, Ins
   return Status::Ok();
 }
 
+// A block of bodies read from a CSV file (docs/scene-format.md, "Imported bodies").
+Status ParseImportedBlock(const JsonNode& node, const Scene& scene, int index,
+                          InsertionBlock* b) {
+  DEM_SCENE_OPEN(r, node, {"name", "file", "translate", "group", "keep_velocities"});
+  b->name = "insertion[" + std::to_string(index) + "]";
+  DEM_RETURN_IF_ERROR(r.String("name", &b->name));
+  DEM_RETURN_IF_ERROR(CheckName(r, "name"));
+  DEM_RETURN_IF_ERROR(r.RequiredString("file", &b->file));
+  DEM_RETURN_IF_ERROR(CheckName(r, "file"));
+  if (b->file.front() != '/') b->file = scene.base_dir + b->file;
+  DEM_RETURN_IF_ERROR(r.Vector3("translate", &b->translate, NumberRange::Any("m")));
+  b->group_set = r.Has("group");
+  DEM_RETURN_IF_ERROR(r.Integer("group", 0, 1000, &b->group));
+  return r.Bool("keep_velocities", &b->keep_velocities);
+}
+
 Status ParseBlock(const JsonNode& node, const Scene& scene, int index, InsertionBlock* b) {
+  if (node.value().is_object() && node.value().Find("file") != nullptr)
+    return ParseImportedBlock(node, scene, index, b);
   DEM_SCENE_OPEN(r, node,
                  {"name", "template", "templates", "count", "mass", "region", "seed", "group",
                   "velocity", "min_gap", "max_attempts", "random_orientation", "packing"});
