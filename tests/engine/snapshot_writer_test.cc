@@ -285,13 +285,13 @@ TEST(WriteBodiesCsv, RoundTripsEveryValueExactly) {
   ASSERT_TRUE(std::getline(in, line));
   EXPECT_EQ(line,
             "id,template,group,mass_kg,x_m,y_m,z_m,qw,qx,qy,qz,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,"
-            "wy_rad_s,wz_rad_s");
+            "wy_rad_s,wz_rad_s,scale");
   for (const BodyState& b : s.bodies) {
     ASSERT_TRUE(std::getline(in, line));
     std::vector<std::string> f;
     std::stringstream row(line);
     for (std::string cell; std::getline(row, cell, ',');) f.push_back(cell);
-    ASSERT_EQ(f.size(), 17u) << line;
+    ASSERT_EQ(f.size(), 18u) << line;
     EXPECT_EQ(std::stoi(f[0]), b.id);
     EXPECT_EQ(std::stoi(f[1]), b.template_id);
     EXPECT_EQ(std::stoi(f[2]), b.group);
@@ -308,8 +308,9 @@ TEST(WriteBodiesCsv, RoundTripsEveryValueExactly) {
                                b.velocity.z(),
                                b.angular_velocity.x(),
                                b.angular_velocity.y(),
-                               b.angular_velocity.z()};
-    for (size_t k = 0; k < 14; ++k) {
+                               b.angular_velocity.z(),
+                               b.scale};
+    for (size_t k = 0; k < 15; ++k) {
       char* end = nullptr;
       const double v = std::strtod(f[3 + k].c_str(), &end);
       EXPECT_EQ(*end, '\0') << f[3 + k];

@@ -243,6 +243,24 @@ TEST(BodyImportTest, BadFilesAreRefusedNamingTheLineAndTheField) {
   EXPECT_NE(missing.status().message().find("packing.csv: no such file"), std::string::npos)
       << missing.status().message();
 
+  // A scale column: at most 10,000 distinct values (each is a template of its own).
+  std::string scaled = "template,x_m,y_m,z_m,scale\n";
+  for (int k = 0; k < 10001; ++k)
+    scaled += "ball," + std::to_string(0.01 * (k % 100)) + "," + std::to_string(0.01 * (k / 100)) +
+              ",0.01," + std::to_string(1 + 1e-5 * k) + "\n";
+  Write(dir + "packing.csv", scaled);
+  Result<BuiltScene> many = BuildIn(dir, kImport);
+  ASSERT_FALSE(many.ok());
+  EXPECT_NE(many.status().message().find("line 10002: more than 10000 distinct scales"),
+            std::string::npos)
+      << many.status().message();
+  Write(dir + "packing.csv", "template,x_m,y_m,z_m,scale\nball,0,0,0.01,-1\n");
+  Result<BuiltScene> negative = BuildIn(dir, kImport);
+  ASSERT_FALSE(negative.ok());
+  EXPECT_NE(negative.status().message().find("line 2: scale: must be > 0, got -1"),
+            std::string::npos)
+      << negative.status().message();
+
   // A device is refused before it is read (/dev/stdin would block; /dev/zero never ends).
   Result<BuiltScene> dev = BuildIn(
       dir, Patch(kImport, "\"file\": \"packing.csv\"}", "\"file\": \"/dev/zero\"}"));

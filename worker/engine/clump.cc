@@ -243,4 +243,24 @@ Result<PreparedClump> PrepareClump(const ClumpTemplate& t, double density, doubl
   return c;
 }
 
+PreparedClump ScalePreparedClump(const PreparedClump& base, double scale) {
+  PreparedClump p = base;
+  const double s3 = scale * scale * scale, s5 = s3 * scale * scale;
+  for (SphereSpec& sp : p.source.spheres) {
+    sp.center *= scale;
+    sp.radius *= scale;
+  }
+  p.props.volume *= s3;
+  p.props.mass *= s3;
+  p.props.center *= scale;
+  p.props.inertia *= s5;
+  p.props.principal *= s5;
+  for (Eigen::Vector3d& o : p.body_offsets) o *= scale;
+  for (double& r : p.radii) r *= scale;
+  p.bounding_radius *= scale;
+  p.min_radius *= scale;
+  p.scale = base.scale * scale;
+  return p;
+}
+
 }  // namespace dem

@@ -53,7 +53,15 @@ struct PreparedClump {
   std::vector<double> radii;
   double bounding_radius = 0;  // max |offset| + radius, m
   double min_radius = 0;       // smallest sphere, m
+  // A copy of another template scaled by `scale` (Simulation::AddScaledTemplate): its id, else
+  // -1 for a template prepared from its own spheres.
+  int base_template = -1;
+  double scale = 1.0;
 };
+
+// `base` with every length times `scale` (> 0): centres and radii, the volume and mass times
+// scale^3, the inertia times scale^5, the axes kept. Exact scaling of the union's integrals.
+PreparedClump ScalePreparedClump(const PreparedClump& base, double scale);
 
 Result<PreparedClump> PrepareClump(const ClumpTemplate& t, double density,
                                    double tolerance = 1e-6);

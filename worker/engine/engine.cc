@@ -368,7 +368,9 @@ Snapshot Engine::TakeSnapshot() const {
     const BodyRef& b = bodies[id];
     BodyState bs;
     bs.id = body_id[id];
-    bs.template_id = b.template_id;
+    const PreparedClump& pc = templates[b.template_id];
+    bs.template_id = pc.base_template >= 0 ? pc.base_template : b.template_id;
+    bs.scale = pc.scale;
     if (!b.clump) {
       const int i = b.index;
       bs.group = s.k[i].group;

@@ -69,6 +69,24 @@ const PreparedClump& Simulation::prepared_template(int id) const {
   return engine_->templates[id];
 }
 
+Result<int> Simulation::AddScaledTemplate(int base, double scale) {
+  Engine& e = *engine_;
+  if (base < 0 || base >= static_cast<int>(e.templates.size()))
+    return Status::InvalidArgument("AddScaledTemplate: template " + std::to_string(base) +
+                                   " does not exist");
+  if (!(scale > 0) || !std::isfinite(scale))
+    return Status::InvalidArgument("AddScaledTemplate: scale must be finite and > 0");
+  const PreparedClump& b = e.templates[base];
+  const int root = b.base_template >= 0 ? b.base_template : base;
+  PreparedClump p = ScalePreparedClump(b, scale);
+  p.base_template = root;
+  e.templates.push_back(std::move(p));
+  e.template_material.push_back(e.template_material[base]);
+  return static_cast<int>(e.templates.size()) - 1;
+}
+
+int Simulation::num_templates() const { return static_cast<int>(engine_->templates.size()); }
+
 Result<int> Simulation::AddBody(const BodyInit& b) { return engine_->AddBody(b); }
 
 namespace {

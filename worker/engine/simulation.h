@@ -129,6 +129,11 @@ class Simulation {
   // Prepares the template (mass properties at the density of `material`); returns its id.
   Result<int> AddTemplate(const ClumpTemplate& t, int material);
   const PreparedClump& prepared_template(int id) const;
+  // Template `base` scaled by `scale` (finite, > 0; a size distribution's class): returns its
+  // id. Scaled templates keep the base's material; a body of one reports the base's id and the
+  // scale in snapshots (BodyState).
+  Result<int> AddScaledTemplate(int base, double scale);
+  int num_templates() const;
   Result<int> AddBody(const BodyInit& b);  // before or after Initialize
   int AddPlane(const std::string& name, Vec3 point, Vec3 normal, int material);
   int AddRectangle(const std::string& name, Vec3 center, Vec3 half_u, Vec3 half_v, int material);

@@ -12,7 +12,8 @@ namespace dem {
 
 struct BodyState {
   int id = 0;                 // body id as returned by Simulation::AddBody
-  int template_id = 0;        // particle template
+  int template_id = 0;        // particle template (for a scaled one, the template it scales)
+  double scale = 1.0;         // size relative to that template (a size distribution's class)
   int group = 0;              // caller's group (e.g. 0 fine, 1 coarse)
   double mass = 0;            // kg
   Eigen::Vector3d position = Eigen::Vector3d::Zero();   // centre of mass, m

@@ -250,7 +250,7 @@ Status WriteBodiesCsv(const std::string& path, const Snapshot& s) {
   DEM_RETURN_IF_ERROR(f.Open());
   f.Put(
       "id,template,group,mass_kg,x_m,y_m,z_m,qw,qx,qy,qz,vx_m_s,vy_m_s,vz_m_s,wx_rad_s,wy_rad_s,"
-      "wz_rad_s\n");
+      "wz_rad_s,scale\n");
   for (const BodyState& b : s.bodies) {
     f.PutInt(b.id);
     f.Put(',');
@@ -275,6 +275,8 @@ Status WriteBodiesCsv(const std::string& path, const Snapshot& s) {
       f.Put(',');
       f.PutDouble(v);
     }
+    f.Put(',');
+    f.PutDouble(b.scale);
     f.Put('\n');
   }
   return f.Commit();

@@ -149,7 +149,7 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   pw.sliding_friction = p.friction_wall;
   sc.default_interaction = pp;
   sc.interactions = {{"particle", "particle", pp}, {"particle", "wall", pw}, {"wall", "wall", pw}};
-  sc.templates = {{fs.shapes.fine, "particle"}, {fs.shapes.coarse, "particle"}};
+  sc.templates = {{fs.shapes.fine, "particle", {}}, {fs.shapes.coarse, "particle", {}}};
 
   // Walls.
   const double th = c.slope_deg * M_PI / 180.0;

@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <set>
 #include <string_view>
 
 #include "model/limits.h"
@@ -17,15 +18,16 @@
 namespace dem::scene {
 namespace {
 
-constexpr size_t kMaxLine = 4096;  // bytes; a row of 17 numbers at 17 digits is under 450
+constexpr size_t kMaxLine = 4096;
+constexpr size_t kMaxScales = 10000;  // distinct values of the scale column  // bytes; a row of 17 numbers at 17 digits is under 450
 
 enum Column {
-  kTemplate, kX, kY, kZ, kQw, kQx, kQy, kQz, kVx, kVy, kVz, kWx, kWy, kWz, kGroup, kMass, kId,
-  kNumColumns
+  kTemplate, kX, kY, kZ, kQw, kQx, kQy, kQz, kVx, kVy, kVz, kWx, kWy, kWz, kScale, kGroup, kMass,
+  kId, kNumColumns
 };
 constexpr std::array<const char*, kNumColumns> kNames = {
     "template", "x_m",    "y_m",    "z_m",      "qw",       "qx",       "qy",    "qz",     "vx_m_s",
-    "vy_m_s",   "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s", "group",  "mass_kg", "id"};
+    "vy_m_s",   "vz_m_s", "wx_rad_s", "wy_rad_s", "wz_rad_s", "scale", "group",  "mass_kg", "id"};
 
 std::vector<std::string_view> Split(std::string_view line) {
   std::vector<std::string_view> out;
@@ -102,7 +104,7 @@ struct FileCloser {
 
 Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBlock& b,
                                            const std::string& where,
-                                           const std::vector<int>& template_ids,
+                                           const TemplateOf& template_of,
                                            const Simulation& sim) {
   // The file as the scene names it (relative to the scene's directory).
   std::string given = b.file;
@@ -179,6 +181,7 @@ Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBl
   for (size_t i = 0; i < scene.templates.size(); ++i)
     by_name[scene.templates[i].shape.name] = static_cast<int>(i);
   std::vector<BodyInit> bodies;
+  std::set<double> scales;
   double spheres = 0;
   while (next(&line)) {
     if (line.empty()) continue;
@@ -208,8 +211,19 @@ Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBl
       for (const TemplateSpec& s : scene.templates) list += (list.empty() ? "" : ", ") + s.shape.name;
       return at("unknown template " + Shown(t) + " (defined: " + list + ")");
     }
+    double scale = 1.0;
+    if (col[kScale] >= 0) {
+      if (!(v[kScale] > 0)) return at("scale: must be > 0, got " + ShortNumber(v[kScale]));
+      scale = v[kScale];
+      scales.insert(scale);
+      if (scales.size() > kMaxScales)
+        return at("more than " + std::to_string(kMaxScales) +
+                  " distinct scales (one template each); round them, e.g. to 0.5 %");
+    }
+    Result<int> engine_template = template_of(ti, scale);
+    if (!engine_template.ok()) return at(engine_template.status().message());
     BodyInit body;
-    body.template_id = template_ids[ti];
+    body.template_id = *engine_template;
     body.material = scene.FindMaterial(scene.templates[ti].material);
     const PreparedClump& pc = sim.prepared_template(body.template_id);
     if (col[kMass] >= 0 && !(std::abs(v[kMass] - pc.props.mass) <= 1e-6 * pc.props.mass))

@@ -9,6 +9,8 @@
 //   wx_rad_s, ...   optional (all three): angular velocity, rad/s, world frame
 //   group           optional: integer [0, 1000]
 //   mass_kg         optional: checked against the template's mass at the scene's density
+//   scale           optional: the body's size relative to its template (a size distribution's
+//                   class; > 0, default 1)
 //   id              optional: ignored (the bodies are numbered anew)
 //
 // Any other column is an error (a typo never passes silently), as is a row that is not
@@ -16,6 +18,7 @@
 #ifndef DEMSVC_WORKER_SCENE_BODY_IMPORT_H_
 #define DEMSVC_WORKER_SCENE_BODY_IMPORT_H_
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -25,11 +28,14 @@
 
 namespace dem::scene {
 
+// The engine template of scene template `index` at `scale` (adding a scaled copy if needed).
+using TemplateOf = std::function<Result<int>(int index, double scale)>;
+
 // Reads block `b`'s file. `where` prefixes every message ("scene.json: insertion[0] (pack)");
-// `template_ids[i]` is the engine id of scene.templates[i], prepared in `sim`.
+// `template_of` gives each row's engine template, prepared in `sim`.
 Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBlock& b,
                                            const std::string& where,
-                                           const std::vector<int>& template_ids,
+                                           const TemplateOf& template_of,
                                            const Simulation& sim);
 
 }  // namespace dem::scene

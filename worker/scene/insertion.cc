@@ -116,7 +116,10 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
   std::vector<int> order;
   for (size_t s = 0; s < req.shapes.size(); ++s) {
     long n = req.count;
-    if (req.count == 0) {
+    if (req.shapes[s].count >= 0) {
+      n = req.shapes[s].count;
+      if (req.count == 0) report->target_mass = req.mass;
+    } else if (req.count == 0) {
       const double m = req.shapes[s].clump->props.mass;
       // In double first: lround of a count past a long's range (mass 1e300) is undefined
       // and came back negative, past the limit's check.

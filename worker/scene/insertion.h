@@ -34,6 +34,7 @@ struct PlacementShape {
   int material = 0;
   int group = 0;
   double mass_fraction = 1.0;  // of the block's mass
+  long count = -1;             // >= 0: exactly this many bodies (a size class), whatever the block asks
 };
 
 struct PlacementRequest {

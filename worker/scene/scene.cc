@@ -8,6 +8,7 @@
 #include <set>
 #include <sstream>
 
+#include "model/text.h"
 #include "worker/scene/json.h"
 #include "worker/scene/json_reader.h"
 #include "worker/scene/scene_parse.h"
@@ -133,8 +134,84 @@ Status ParseInteraction(const JsonNode& node, const Scene& scene, InteractionSpe
   return ParseInteractionFields(r, &spec->props);
 }
 
+// Probability that a standard normal draw lies in [a, b].
+double NormalWindow(double a, double b) {
+  return 0.5 * (std::erfc(-b / std::sqrt(2.0)) - std::erfc(-a / std::sqrt(2.0)));
+}
+
+Status ParseSize(const JsonNode& node, SizeDistribution* d) {
+  if (!node.value().is_object()) return ObjectReader::Open(node, {}).status();
+  const Json* kind = node.value().Find("distribution");
+  const char* kinds = "one of \"uniform\", \"normal\", \"lognormal\", \"sieve\"";
+  if (kind == nullptr || !kind->is_string())
+    return node.Error(std::string("\"distribution\" is required: ") + kinds);
+  const std::string& k = kind->string();
+  const NumberRange scale = NumberRange::Positive();
+  if (k == "uniform" || k == "normal" || k == "lognormal") {
+    std::vector<std::string_view> keys = {"distribution", "min", "max"};
+    if (k == "normal") keys.insert(keys.end(), {"mean", "std"});
+    if (k == "lognormal") keys.insert(keys.end(), {"median", "sigma"});
+    DEM_SCENE_OPEN(r, node, keys);
+    DEM_RETURN_IF_ERROR(r.RequiredNumber("min", scale, &d->min));
+    DEM_RETURN_IF_ERROR(r.RequiredNumber("max", scale, &d->max));
+    if (!(d->max >= d->min))
+      return r.Get("max")->Error("must be >= min (" + FormatNumber(d->min) + "), got " +
+                                 FormatNumber(d->max));
+    if (k == "uniform") {
+      d->kind = SizeDistribution::Kind::kUniform;
+      return Status::Ok();
+    }
+    double window = 0;
+    if (k == "normal") {
+      d->kind = SizeDistribution::Kind::kNormal;
+      DEM_RETURN_IF_ERROR(r.RequiredNumber("mean", scale, &d->mean));
+      DEM_RETURN_IF_ERROR(r.RequiredNumber("std", NumberRange::Positive(), &d->std));
+      window = NormalWindow((d->min - d->mean) / d->std, (d->max - d->mean) / d->std);
+    } else {
+      d->kind = SizeDistribution::Kind::kLogNormal;
+      DEM_RETURN_IF_ERROR(r.RequiredNumber("median", scale, &d->median));
+      DEM_RETURN_IF_ERROR(r.RequiredNumber("sigma", NumberRange::Positive(), &d->sigma));
+      window = NormalWindow(std::log(d->min / d->median) / d->sigma,
+                            std::log(d->max / d->median) / d->sigma);
+    }
+    if (!(window >= 1e-3))
+      return r.Get("max")->Error("[min, max] holds " + ShortNumber(window) +
+                                 " of the distribution; at least 1e-3 is needed");
+    return Status::Ok();
+  }
+  if (k != "sieve")
+    return node.Member(*kind, "distribution")
+        .Error("unknown distribution \"" + k + "\" (allowed: uniform, normal, lognormal, sieve)");
+  d->kind = SizeDistribution::Kind::kSieve;
+  DEM_SCENE_OPEN(r, node, {"distribution", "diameters", "passing"});
+  DEM_SCENE_ASSIGN(JsonNode dn, r.Require("diameters"));
+  DEM_SCENE_ASSIGN(JsonNode pn, r.Require("passing"));
+  DEM_SCENE_ASSIGN(std::vector<JsonNode> ds, dn.Array(2));
+  DEM_SCENE_ASSIGN(std::vector<JsonNode> ps, pn.Array(2));
+  if (ds.size() > 1000) return dn.Error("must have at most 1000 sieves");
+  if (ps.size() != ds.size())
+    return pn.Error("must have one value per diameter (" + std::to_string(ds.size()) +
+                    "), got " + std::to_string(ps.size()));
+  for (size_t i = 0; i < ds.size(); ++i) {
+    DEM_SCENE_ASSIGN(double v, ds[i].Number(NumberRange::Positive("m")));
+    if (i > 0 && !(v > d->diameters.back()))
+      return ds[i].Error("diameters must increase: " + FormatNumber(v) + " m follows " +
+                         FormatNumber(d->diameters.back()) + " m");
+    d->diameters.push_back(v);
+    DEM_SCENE_ASSIGN(double p, ps[i].Number(NumberRange::Interval(0, true, 1, true)));
+    if (i > 0 && p < d->passing.back())
+      return ps[i].Error("passing fractions must not decrease: " + FormatNumber(p) + " follows " +
+                         FormatNumber(d->passing.back()));
+    d->passing.push_back(p);
+  }
+  if (d->passing.front() != 0) return ps.front().Error("the first sieve must pass 0");
+  if (d->passing.back() != 1) return ps.back().Error("the last sieve must pass 1");
+  return Status::Ok();
+}
+
 Status ParseTemplate(const JsonNode& node, const Scene& scene, TemplateSpec* t) {
-  DEM_SCENE_OPEN(r, node, {"name", "material", "sphere", "spheres"});
+  DEM_SCENE_OPEN(r, node, {"name", "material", "sphere", "spheres", "size"});
+  if (std::optional<JsonNode> n = r.Get("size")) DEM_RETURN_IF_ERROR(ParseSize(*n, &t->size));
   DEM_RETURN_IF_ERROR(r.RequiredString("name", &t->shape.name));
   DEM_RETURN_IF_ERROR(CheckName(r, "name"));
   DEM_RETURN_IF_ERROR(ParseMaterialRef(r, scene, &t->material));

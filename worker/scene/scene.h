@@ -19,6 +19,7 @@
 #include "worker/engine/simulation.h"
 #include "model/status.h"
 #include "worker/engine/wall.h"
+#include "worker/scene/size_distribution.h"
 
 namespace dem::scene {
 
@@ -32,6 +33,7 @@ struct InteractionSpec {
 struct TemplateSpec {
   ClumpTemplate shape;   // shape.name is the template's name
   std::string material;  // name of a material in Scene::materials
+  SizeDistribution size;  // "size": the bodies' sizes (none: all as the template)
 };
 
 enum class WallType { kPlane, kRectangle, kBox, kMesh };

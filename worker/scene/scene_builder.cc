@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
 #include <set>
 
 #include "worker/engine/engine.h"
@@ -90,6 +91,32 @@ std::string Short(double v) {
   return buf;
 }
 
+// The engine's templates of the scene's: scene.templates[i] is engine template
+// template_ids[i]; a scaled copy (a size class, an imported body's scale) is added once.
+class TemplateTable {
+ public:
+  TemplateTable(Simulation& sim, std::vector<int> ids) : sim_(sim), ids_(std::move(ids)) {}
+  Result<int> Of(int index, double scale) {
+    if (scale == 1.0) return ids_[index];
+    const auto key = std::make_pair(index, scale);
+    if (auto it = scaled_.find(key); it != scaled_.end()) return it->second;
+    Result<int> id = sim_.AddScaledTemplate(ids_[index], scale);
+    if (id.ok()) scaled_[key] = *id;
+    return id;
+  }
+  const std::vector<int>& ids() const { return ids_; }
+
+ private:
+  Simulation& sim_;
+  std::vector<int> ids_;
+  std::map<std::pair<int, double>, int> scaled_;
+};
+
+// The volume-equivalent diameter of a prepared template, m.
+double EquivalentDiameter(const PreparedClump& pc) {
+  return std::cbrt(6.0 * pc.props.volume / 3.14159265358979323846);
+}
+
 // What the scene implies, refused before a body is placed: the spheres its insertion blocks
 // ask for (a block's count, or its mass over each template's) and the sphere-steps of its
 // stages at the engine's step (the Rayleigh time of the smallest sphere, or the scene's own).
@@ -117,13 +144,16 @@ Status CheckSceneSize(const Scene& scene, const Simulation& sim,
     for (const InsertionComponent& c : b.components) {
       const int ti = scene.FindTemplate(c.template_name);
       const PreparedClump& pc = sim.prepared_template(template_ids[ti]);
+      // With a size distribution, as if every body were of its smallest size: the most bodies
+      // a mass can ask for, and the smallest sphere's step.
+      const double s = scene.templates[ti].size.MinScale(EquivalentDiameter(pc));
       const double n = b.count > 0 ? static_cast<double>(b.count)
-                                   : c.mass_fraction * b.mass / pc.props.mass;
+                                   : c.mass_fraction * b.mass / (pc.props.mass * s * s * s);
       spheres += n * static_cast<double>(pc.radii.size());
       const int mi = scene.FindMaterial(scene.templates[ti].material);
       const Material& m = scene.materials[mi >= 0 ? mi : 0];
       for (double r : pc.radii)
-        t_min = std::min(t_min, RayleighTime(r, m.density, m.shear_modulus, m.poisson_ratio));
+        t_min = std::min(t_min, RayleighTime(s * r, m.density, m.shear_modulus, m.poisson_ratio));
     }
   }
   if (!(spheres <= kMaxSpheres))
@@ -153,9 +183,10 @@ std::string BlockName(const Scene& scene, size_t i) {
 
 // Places the blocks in order: imported ones as read (obstacles to the blocks after them), the
 // others at random or on a lattice clear of everything before them.
-Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
+Status InsertBodies(const Scene& scene, TemplateTable& table,
                     std::vector<std::vector<BodyInit>> imported,
                     const std::function<bool()>& cancelled, BuiltScene* built) {
+  const std::vector<int>& template_ids = table.ids();
   Simulation& sim = *built->sim;
   // Wall primitives where they stand at t = 0 of the run (and all through settling).
   std::vector<WallPrimitive> prims = sim.primitives();
@@ -171,10 +202,26 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
   for (const std::vector<BodyInit>& block : imported)
     for (const BodyInit& body : block)
       max_radius = std::max(max_radius, sim.prepared_template(body.template_id).bounding_radius);
-  for (const InsertionBlock& b : scene.insertion) {
-    for (const InsertionComponent& c : b.components) {
-      const int t = template_ids[scene.FindTemplate(c.template_name)];
-      max_radius = std::max(max_radius, sim.prepared_template(t).bounding_radius + b.min_gap);
+  // A size distribution's classes, per block and component, drawn before anything is placed
+  // (the placer's cells must hold the largest body).
+  std::vector<std::vector<std::vector<SizeClass>>> classes(scene.insertion.size());
+  for (size_t i = 0; i < scene.insertion.size(); ++i) {
+    const InsertionBlock& b = scene.insertion[i];
+    classes[i].resize(b.components.size());
+    for (size_t k = 0; k < b.components.size(); ++k) {
+      const InsertionComponent& c = b.components[k];
+      const int ti = scene.FindTemplate(c.template_name);
+      const PreparedClump& pc = sim.prepared_template(template_ids[ti]);
+      double largest = 1.0;
+      if (scene.templates[ti].size.enabled()) {
+        Result<std::vector<SizeClass>> drawn = DrawSizes(
+            scene.templates[ti].size, pc.props.mass, EquivalentDiameter(pc), b.count,
+            c.mass_fraction * b.mass, b.seed ^ (0x9E3779B97F4A7C15ull * (k + 1)), 1e8);
+        if (!drawn.ok()) return drawn.status().WithPrefix(BlockName(scene, i));
+        classes[i][k] = std::move(*drawn);
+        if (!classes[i][k].empty()) largest = classes[i][k].back().scale;
+      }
+      max_radius = std::max(max_radius, largest * pc.bounding_radius + b.min_gap);
     }
   }
   BodyPlacer placer(std::move(prims), max_radius);
@@ -196,13 +243,23 @@ Status InsertBodies(const Scene& scene, const std::vector<int>& template_ids,
     }
     PlacementRequest req;
     req.name = BlockName(scene, i);
-    for (const InsertionComponent& c : b.components) {
+    for (size_t k = 0; k < b.components.size(); ++k) {
+      const InsertionComponent& c = b.components[k];
       const int ti = scene.FindTemplate(c.template_name);
-      const int t = template_ids[ti];
-      req.shapes.push_back({&sim.prepared_template(t), t,
-                            scene.FindMaterial(scene.templates[ti].material), c.group,
-                            c.mass_fraction});
+      const int material = scene.FindMaterial(scene.templates[ti].material);
+      if (!scene.templates[ti].size.enabled()) {
+        const int t = template_ids[ti];
+        req.shapes.push_back({&sim.prepared_template(t), t, material, c.group, c.mass_fraction});
+        continue;
+      }
+      for (const SizeClass& sc : classes[i][k]) {
+        Result<int> t = table.Of(ti, sc.scale);
+        if (!t.ok()) return t.status().WithPrefix(BlockName(scene, i));
+        req.shapes.push_back({nullptr, *t, material, c.group, 0.0, sc.count});
+      }
     }
+    // Pointers last: adding scaled templates may have moved the engine's template list.
+    for (PlacementShape& sh : req.shapes) sh.clump = &sim.prepared_template(sh.template_id);
     req.count = b.count;
     req.mass = b.mass;
     req.lo = b.lo;
@@ -281,16 +338,18 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     if (!id.ok()) return id.status().WithPrefix(scene.source + ": sinks[" + std::to_string(i) + "]");
   }
   // Imported blocks are read before anything is placed: their bodies count in the size check.
+  TemplateTable table(sim, template_ids);
+  const TemplateOf template_of = [&](int index, double scale) { return table.Of(index, scale); };
   std::vector<std::vector<BodyInit>> imported(scene.insertion.size());
   for (size_t i = 0; i < scene.insertion.size(); ++i) {
     if (!scene.insertion[i].imported()) continue;
     Result<std::vector<BodyInit>> read =
-        ImportBodies(scene, scene.insertion[i], BlockName(scene, i), template_ids, sim);
+        ImportBodies(scene, scene.insertion[i], BlockName(scene, i), template_of, sim);
     if (!read.ok()) return read.status();
     imported[i] = std::move(*read);
   }
   DEM_RETURN_IF_ERROR(CheckSceneSize(scene, sim, template_ids, imported));
-  DEM_RETURN_IF_ERROR(InsertBodies(scene, template_ids, std::move(imported), cancelled, &built));
+  DEM_RETURN_IF_ERROR(InsertBodies(scene, table, std::move(imported), cancelled, &built));
   DEM_RETURN_IF_ERROR(sim.Initialize().WithPrefix(scene.source));
   built.plane_half_size = PlaneHalfSize(scene);
   return built;

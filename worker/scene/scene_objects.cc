@@ -226,6 +226,12 @@ Status ParseBlock(const JsonNode& node, const Scene& scene, int index, Insertion
     if (packing != "random" && packing != "lattice")
       return n->Error("unknown packing \"" + packing + "\" (allowed: random, lattice)");
     b->lattice = packing == "lattice";
+    for (const InsertionComponent& c : b->components) {
+      if (b->lattice && scene.templates[scene.FindTemplate(c.template_name)].size.enabled())
+        return n->Error("template \"" + c.template_name +
+                        "\" has a size distribution: a lattice has one pitch per template; use "
+                        "\"random\" packing");
+    }
   }
   return Status::Ok();
 }
