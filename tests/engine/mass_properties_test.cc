@@ -238,6 +238,47 @@ TEST(MassPropertiesTest, PreparedClumpBodyOffsetsReproduceTemplate) {
   EXPECT_EQ(sim.prepared_template(*id).props.mass, p.mass);
 }
 
+// A scaled copy (a size class) against the union integrated afresh from the scaled spheres:
+// mass and volume as s^3, principal moments as s^5, offsets and radii as s, to the
+// integration's tolerance; the copy remembers its base.
+TEST(MassPropertiesTest, AScaledTemplateIsTheScaledSpheresIntegrated) {
+  ClumpTemplate t;
+  t.name = "asym";
+  t.spheres = {{Eigen::Vector3d(0, 0, 0), 2e-3},
+               {Eigen::Vector3d(2.5e-3, 0.5e-3, 0), 1.5e-3},
+               {Eigen::Vector3d(-1e-3, 3e-3, 1e-3), 1e-3}};
+  const double s = 1.7;
+  ClumpTemplate big = t;
+  for (SphereSpec& sp : big.spheres) sp.center *= s, sp.radius *= s;
+  auto direct = PrepareClump(big, kRho);
+  ASSERT_TRUE(direct.ok());
+  Simulation sim;
+  Material m;
+  m.density = kRho;
+  const int mat = sim.AddMaterial(m);
+  auto base = sim.AddTemplate(t, mat);
+  ASSERT_TRUE(base.ok());
+  auto scaled = sim.AddScaledTemplate(*base, s);
+  ASSERT_TRUE(scaled.ok()) << scaled.status().ToString();
+  const PreparedClump& a = sim.prepared_template(*scaled);
+  EXPECT_EQ(a.base_template, *base);
+  EXPECT_EQ(a.scale, s);
+  EXPECT_NEAR(a.props.mass / direct->props.mass, 1.0, 2e-6);
+  EXPECT_NEAR(a.props.volume / direct->props.volume, 1.0, 2e-6);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR(a.props.principal(i) / direct->props.principal(i), 1.0, 4e-6) << i;
+  EXPECT_NEAR(a.bounding_radius / direct->bounding_radius, 1.0, 1e-6);
+  EXPECT_EQ(a.min_radius, 1e-3 * s);
+  // A copy of a copy scales from the first base.
+  auto twice = sim.AddScaledTemplate(*scaled, 0.5);
+  ASSERT_TRUE(twice.ok());
+  EXPECT_EQ(sim.prepared_template(*twice).base_template, *base);
+  EXPECT_DOUBLE_EQ(sim.prepared_template(*twice).scale, 0.85);
+  EXPECT_FALSE(sim.AddScaledTemplate(*base, 0).ok());
+  EXPECT_FALSE(sim.AddScaledTemplate(*base, NAN).ok());
+  EXPECT_FALSE(sim.AddScaledTemplate(7, 1.1).ok());
+}
+
 TEST(MassPropertiesTest, InvalidTemplatesNameTheField) {
   ClumpTemplate empty;
   empty.name = "nothing";
