@@ -221,7 +221,7 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   return Status::Ok();
 }
 
-Status Engine::LoadCheckpoint(const std::string& path) {
+Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
   if (!initialized) return Status::FailedPrecondition("checkpoint: Initialize() first");
   FILE* f = std::fopen(path.c_str(), "rb");
   if (!f) return Status::IoError("cannot open " + path + ": " + std::strerror(errno));
@@ -250,7 +250,11 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   // caller, who adds them again before loading).
   const bool fewer_ok = !v4 && next_id == next_body_id && ns <= s.size() && nc <= c.size() &&
                         nb <= bodies.size();
-  if (!(fewer_ok || (ns == s.size() && nc == c.size() && nb == bodies.size() &&
+  // Bodies added since the set-up (a factory's), when the caller says there may be: any
+  // number more, all checked for consistency below.
+  const bool grown_ok = bodies_added && !v4 && next_id >= next_body_id && nb <= 100000000 &&
+                        ns <= 1000000000 && nc <= ns;
+  if (!(fewer_ok || grown_ok || (ns == s.size() && nc == c.size() && nb == bodies.size() &&
                      next_id == next_body_id)) ||
       nw != walls.size() || np != prims.size()) {
     std::fclose(f);
@@ -266,7 +270,7 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   auto live = [this] {
     return std::tie(time, dt, step, builds, last_sort_step, s, c, bodies, x_at_build,
                     wall_offset_at_build, thread_begin, pairs, wall_pairs, body_id, next_body_id,
-                    removed);
+                    removed, group_values, group_index, stats_acc);
   };
   const auto backup = std::apply([](auto&... v) { return std::make_tuple(v...); }, live());
   const long num_bodies = static_cast<long>(nb);
@@ -339,6 +343,11 @@ Status Engine::LoadCheckpoint(const std::string& path) {
   bool build_ok = true;
   for (const Vec3& v : x_at_build)
     build_ok &= !(std::isnan(v.x) || std::isnan(v.y) || std::isnan(v.z));
+  // Bodies added mid-run may be of groups the set-up had none of.
+  if (grown_ok && r.ok())
+    for (const SphereKin& kin : s.k)
+      if (kin.group >= 0 && kin.group <= 1000) AddGroup(kin.group);
+  if (grown_ok) next_body_id = static_cast<int>(next_id);
   const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0 && finite &&
                   build_ok && ConsistentBodies(*this, next_id);
   static_assert(std::is_trivially_copyable_v<SinkCount>);

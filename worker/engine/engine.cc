@@ -138,14 +138,21 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     x_at_build.back() = {std::numeric_limits<double>::infinity(), 0, 0};
     for (NeighborList* l : {&pairs, &wall_pairs})
       while (!l->start.empty() && l->start.size() < s.size() + 1) l->start.push_back(l->start.back());
-    if (group_index.size() <= static_cast<size_t>(std::max(0, b.group)) ||
-        group_index[b.group] < 0) {
-      initialized = false;
-      Status st = Initialize();
-      if (!st.ok()) return st;
-    }
+    if (b.group < 0 || b.group > 1000)
+      return Status::InvalidArgument("group must be in [0, 1000], got " + std::to_string(b.group));
+    AddGroup(b.group);
   }
   return id;
+}
+
+void Engine::AddGroup(int g) {
+  if (static_cast<size_t>(g) < group_index.size() && group_index[g] >= 0) return;
+  group_values.insert(std::lower_bound(group_values.begin(), group_values.end(), g), g);
+  group_index.assign(group_values.back() + 1, -1);
+  for (size_t k = 0; k < group_values.size(); ++k) group_index[group_values[k]] = static_cast<int>(k);
+  stats_acc.assign(threads, std::vector<ContactAcc>(NumTypes()));
+  last_stats.clear();
+  stats_valid = false;
 }
 
 Status Engine::Initialize() {
@@ -155,8 +162,11 @@ Status Engine::Initialize() {
     if (walls[w].material < 0 || walls[w].material >= materials.size())
       return Status::InvalidArgument("wall " + walls[w].name + ": material does not exist");
   }
-  if (s.size() == 0)
-    return Status::FailedPrecondition("no bodies: add at least one before Initialize");
+  // Without bodies the step must be given: it follows from the smallest sphere otherwise.
+  // (A scene whose factories fill it later starts empty.)
+  if (s.size() == 0 && !(opt.time_step > 0 && opt.skin > 0))
+    return Status::FailedPrecondition(
+        "no bodies: add at least one before Initialize, or give the time step and the skin");
   for (const SphereKin& kin : s.k)
     if (kin.group < 0 || kin.group > 1000)
       return Status::InvalidArgument("group must be in [0, 1000], got " +
@@ -171,7 +181,8 @@ Status Engine::Initialize() {
   with_rolling = false;
   for (const PairCoeffs& pc : pair_table) with_rolling |= pc.rolling == RollingModel::kEpsd;
   BuildSpeciesTable();
-  lane_rolling = pair_table[s.k[0].mat * num_mat + s.k[0].mat].rolling;
+  const int mat0 = s.size() > 0 ? s.k[0].mat : 0;
+  lane_rolling = pair_table[mat0 * num_mat + mat0].rolling;
   // Stable time step from the smallest Rayleigh time over all component spheres.
   t_rayleigh = std::numeric_limits<double>::infinity();
   double r_min = std::numeric_limits<double>::infinity(), r_limiting = 0;
@@ -185,6 +196,16 @@ Status Engine::Initialize() {
       limiting_mat = s.k[i].mat;
     }
     r_min = std::min(r_min, s.p[i].r);
+  }
+  // No body yet (a scene filled by its factories): the smallest sphere any template can add.
+  if (s.size() == 0) {
+    for (size_t t = 0; t < templates.size(); ++t) {
+      const Material& m = materials.material(template_material[t]);
+      for (double r : templates[t].radii) {
+        const double tr = RayleighTime(r, m.density, m.shear_modulus, m.poisson_ratio);
+        if (tr < t_rayleigh) t_rayleigh = tr, r_limiting = r, limiting_mat = template_material[t];
+      }
+    }
   }
   const double limit = opt.rayleigh_fraction * t_rayleigh;
   if (opt.time_step == 0.0) {
@@ -209,7 +230,7 @@ Status Engine::Initialize() {
   for (const SphereKin& kin : s.k) group_values.push_back(kin.group);
   std::sort(group_values.begin(), group_values.end());
   group_values.erase(std::unique(group_values.begin(), group_values.end()), group_values.end());
-  group_index.assign(group_values.back() + 1, -1);
+  group_index.assign(group_values.empty() ? 0 : group_values.back() + 1, -1);
   for (size_t k = 0; k < group_values.size(); ++k) group_index[group_values[k]] = static_cast<int>(k);
   stats_acc.assign(threads, std::vector<ContactAcc>(NumTypes()));
   buf.assign(threads, {});

@@ -210,7 +210,9 @@ class Engine {
   Snapshot TakeSnapshot() const;
 
   Status SaveCheckpoint(const std::string& path) const;
-  Status LoadCheckpoint(const std::string& path);
+  Status LoadCheckpoint(const std::string& path, bool bodies_added = false);
+  // Makes group g (in [0, 1000]) known to the statistics (a body of it added mid-run).
+  void AddGroup(int g);
 
   // Statistics slot of a pair of groups, of a group against walls; how many slots.
   int PairType(int ga, int gb) const;

@@ -232,8 +232,8 @@ const std::vector<SinkCount>& Simulation::removed() const { return engine_->remo
 Status Simulation::SaveCheckpoint(const std::string& path) const {
   return engine_->SaveCheckpoint(path);
 }
-Status Simulation::LoadCheckpoint(const std::string& path) {
-  return engine_->LoadCheckpoint(path);
+Status Simulation::LoadCheckpoint(const std::string& path, bool bodies_added) {
+  return engine_->LoadCheckpoint(path, bodies_added);
 }
 
 }  // namespace dem

@@ -189,7 +189,9 @@ class Simulation {
   // Checkpoint: the complete state (bodies, walls' clocks, contact histories, counters).
   // Restoring it into a Simulation built by the same set-up calls continues bit for bit.
   Status SaveCheckpoint(const std::string& path) const;
-  Status LoadCheckpoint(const std::string& path);
+  // `bodies_added`: the state may hold bodies added after the set-up's (a scene's factories);
+  // the set-up's must still be the first ones.
+  Status LoadCheckpoint(const std::string& path, bool bodies_added = false);
 
  private:
   std::unique_ptr<Engine> engine_;

@@ -207,6 +207,7 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
       } else {
         for (int i = 0; i < 3; ++i) x[i] = lo[i] + (hi[i] - lo[i]) * Uniform(rng);
       }
+      if (req.inside && !req.inside(x, r + req.min_gap)) continue;
       x = req.origin + req.frame * x;
       const Eigen::Quaterniond q =
           req.random_orientation ? RandomRotation(rng) : Eigen::Quaterniond::Identity();
@@ -220,6 +221,8 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
       body.position = x;
       body.orientation = q;
       body.velocity = req.velocity;
+      if (req.velocity_spread > 0)
+        for (int i = 0; i < 3; ++i) body.velocity[i] += req.velocity_spread * (2 * Uniform(rng) - 1);
       placed = true;
     }
     if (!placed && req.lattice) {

@@ -55,6 +55,11 @@ struct PlacementRequest {
   // min_gap, sites in a random order) instead of uniform at random: bounding spheres fill up
   // to pi/6 of the region against about 0.35 at random (a denser fill settles sooner).
   bool lattice = false;
+  // Optional: whether a body of bounding radius r (min_gap included) centred at `local` (region
+  // coordinates) lies in the region (a cylinder or a disc within its bounding box).
+  std::function<bool(const Eigen::Vector3d& local, double r)> inside;
+  // Each velocity component gets a uniform random addition in [-spread, spread] (m/s).
+  double velocity_spread = 0;
   // Polled every 256 bodies; true stops the placement with Status::Cancelled (a worker told
   // to stop while it places millions of bodies must not keep on for a minute).
   std::function<bool()> cancelled;

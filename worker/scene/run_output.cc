@@ -272,6 +272,20 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
     }
     std::fprintf(f, "%s],\n", s.removed.empty() ? "" : "\n  ");
   }
+  if (!s.factories.empty()) {
+    JsonWriter j;
+    j.BeginArray();
+    for (const FactoryReport& r : s.factories) {
+      j.BeginObject().Field("factory", r.name).Field("insertions", r.insertions);
+      j.Field("short_insertions", r.short_insertions).Field("bodies", r.bodies);
+      j.Field("mass_kg", r.mass);
+      if (r.asked_bodies > 0) j.Field("asked_bodies", r.asked_bodies);
+      if (r.asked_mass > 0) j.Field("asked_mass_kg", r.asked_mass);
+      j.EndObject();
+    }
+    j.EndArray();
+    std::fprintf(f, "  \"factories\": %s,\n", j.str().c_str());
+  }
   if (!loads_.empty()) {
     JsonWriter j;
     j.BeginArray();

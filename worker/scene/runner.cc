@@ -129,10 +129,11 @@ struct ResumeState {
   RunOutput::Position out;
   std::string caller;      // RunnerOptions::save_state's
   std::string checkpoint;  // the engine checkpoint's file name, beside the state
+  std::string factories;   // Factories::Encode's
 };
 
-// 2: the walls' load tallies joined the output position.
-constexpr char kResumeMagic[] = "demsvc-resume-2\n";
+// 2: the walls' load tallies joined the output position; 3: the factories' state.
+constexpr char kResumeMagic[] = "demsvc-resume-3\n";
 
 void PutVec3(ByteWriter& b, Vec3 v) {
   b.Put(v.x);
@@ -178,6 +179,7 @@ std::string Encode(const ResumeState& st) {
   }
   b.PutString(st.caller);
   b.PutString(st.checkpoint);
+  b.PutString(st.factories);
   return b.bytes();
 }
 
@@ -230,6 +232,7 @@ Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
   }
   r.GetString(st.caller);
   r.GetString(st.checkpoint);
+  r.GetString(st.factories);
   if (!r.ok() || !r.at_end() || nl != st.out.loads.size() || (st.stage != 0 && st.stage != 1) ||
       st.checkpoint.find('/') != std::string::npos)
     return Status::InvalidArgument(path + ": resume point is truncated or corrupt");
@@ -382,10 +385,13 @@ Result<std::optional<ResumeState>> FindResumePoint(const RunnerOptions& options)
 
 // Puts the simulation where the resume point `rs` left it: the walls' schedules, the engine's
 // checkpoint, the caller's state.
-Status Restore(const ResumeState& rs, const RunnerOptions& options, BuiltScene* built) {
+Status Restore(const ResumeState& rs, const RunnerOptions& options, BuiltScene* built,
+               Factories& factories) {
   Simulation& sim = *built->sim;
   if (rs.stage == 1) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, rs.t0));
-  DEM_RETURN_IF_ERROR(sim.LoadCheckpoint(options.out_dir + "/" + rs.checkpoint));
+  DEM_RETURN_IF_ERROR(
+      sim.LoadCheckpoint(options.out_dir + "/" + rs.checkpoint, !factories.empty()));
+  DEM_RETURN_IF_ERROR(factories.Decode(rs.factories).WithPrefix(options.out_dir));
   if (sim.step() != rs.step)
     return Status::FailedPrecondition(options.out_dir + "/" + rs.checkpoint + " is at step " +
                                       std::to_string(sim.step()) + ", its resume point at " +
@@ -396,7 +402,9 @@ Status Restore(const ResumeState& rs, const RunnerOptions& options, BuiltScene* 
 }
 
 // What the run's end leaves in the summary, whether it finished or was interrupted.
-void EndOfRun(const Simulation& sim, double wall_time, RunSummary* summary) {
+void EndOfRun(const Simulation& sim, double wall_time, const Factories& factories,
+              RunSummary* summary) {
+  summary->factories = factories.reports();
   summary->steps = sim.step();
   summary->neighbor_builds = sim.neighbor_builds();
   summary->final_kinetic_energy = sim.Stats().kinetic_energy;
@@ -447,7 +455,7 @@ struct RunSchedule {
 // writing its rows, snapshots and checkpoints when due; `point()` makes a resume point.
 Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
                            ProgressMeter& meter, const RunnerOptions& options, RestDetector& rest,
-                           RunSchedule* at, ResumePoints& points,
+                           RunSchedule* at, ResumePoints& points, Factories& factories,
                            const std::function<Status()>& point) {
   const OutputOptions& o = scene.outputs;
   const RunStage& run = scene.run;
@@ -469,6 +477,7 @@ Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
     sim.Step();
     const double t = sim.time() - at->t0;
     if (out.tracks_wall_loads()) out.AddWallLoads(t, dt, sim.wall_loads());
+    if (!factories.empty()) DEM_RETURN_IF_ERROR(factories.Update(t, sim, options.progress));
     if (row && t >= at->next_row - eps) {
       const StepStats st = sim.Stats();
       if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
@@ -517,10 +526,14 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   // As the scene built them: a resumed run's checkpoint may hold fewer (sinks).
   summary.bodies = sim.num_bodies();
   summary.spheres = sim.num_spheres();
+  // The factories' templates exist before a checkpoint that holds their bodies is loaded.
+  Result<std::unique_ptr<Factories>> made = Factories::Make(scene, &sim);
+  if (!made.ok()) return made.status();
+  const std::unique_ptr<Factories> factories = std::move(*made);
   ResumeState rs;  // where the run stands, for resume points
   if (resumed) {
     rs = *resumed;
-    DEM_RETURN_IF_ERROR(Restore(rs, options, built));
+    DEM_RETURN_IF_ERROR(Restore(rs, options, built, *factories));
     summary.resumed_at_step = rs.step;
   }
   ResumePoints points(options, sim, resumed ? rs.wall_time : 0.0);
@@ -547,6 +560,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   // nothing that a resumed settle would keep (the run stage opens it afresh then).
   auto save_point = [&]() -> Status {
     if (rs.stage == 1) rs.out = out.position();
+    rs.factories = factories->Encode();
     return points.Save(rs);
   };
 
@@ -569,7 +583,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       }
       summary.settle_reason = SettleReason::kInterrupted;
       summary.stop_reason = StopReason::kInterrupted;
-      EndOfRun(sim, points.wall_time(), &summary);
+      EndOfRun(sim, points.wall_time(), *factories, &summary);
       DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
       return summary;
     }
@@ -613,7 +627,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     return save_point();
   };
   const Result<StopReason> reason =
-      RunLoop(scene, sim, out, meter, options, rest, &at, points, run_point);
+      RunLoop(scene, sim, out, meter, options, rest, &at, points, *factories, run_point);
   if (!reason.ok()) return reason.status();
 
   // (Cancelled, the files are finished as they stand too: a resumed run overwrites them.)
@@ -623,7 +637,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   summary.simulated_time = t_end;
   if (out.last_snapshot_time() < t_end) DEM_RETURN_IF_ERROR(out.WriteSnapshot(t_end, sim));
   if (o.checkpoint_interval > 0) DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
-  EndOfRun(sim, points.wall_time(), &summary);
+  EndOfRun(sim, points.wall_time(), *factories, &summary);
   summary.snapshots = out.snapshots();
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
   if (*reason != StopReason::kInterrupted) points.RemoveAll();

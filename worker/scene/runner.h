@@ -24,6 +24,7 @@
 
 #include "model/states.h"
 #include "model/status.h"
+#include "worker/scene/factory.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
 
@@ -85,6 +86,7 @@ struct RunSummary {
   double final_kinetic_energy = 0;  // J
   int bodies_at_end = 0;             // bodies left (sinks remove some)
   std::vector<SinkCount> removed;    // what the sinks removed, by sink and group
+  std::vector<FactoryReport> factories;  // what each factory inserted
   long resumed_at_step = -1;  // the engine step this run carried on from, or -1
 };
 

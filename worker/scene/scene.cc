@@ -31,11 +31,15 @@ std::vector<int> Scene::Groups() const {
   std::set<int> groups;
   for (const InsertionBlock& b : insertion)
     for (const InsertionComponent& c : b.components) groups.insert(c.group);
+  for (const Factory& f : factories)
+    for (const InsertionComponent& c : f.components) groups.insert(c.group);
   return {groups.begin(), groups.end()};
 }
 
 double Scene::LastWallEvent() const {
   double last = 0;
+  for (const Factory& f : factories)
+    if (std::isfinite(f.end)) last = std::max(last, f.end);
   for (const WallSpec& w : walls) {
     if (!w.motion.keyframes.empty()) last = std::max(last, w.motion.keyframes.back().time);
     if (std::isfinite(w.motion.remove_at)) last = std::max(last, w.motion.remove_at);
@@ -317,7 +321,8 @@ Status ParseOutputs(const JsonNode& node, OutputOptions* o) {
 Status ParseRoot(const JsonNode& root, Scene* scene) {
   DEM_SCENE_OPEN(r, root,
                  {"description", "simulation", "materials", "default_interaction", "interactions",
-                  "templates", "walls", "sinks", "insertion", "stages", "outputs"});
+                  "templates", "walls", "sinks", "insertion", "factories", "stages",
+                  "outputs"});
   if (std::optional<JsonNode> n = r.Get("description")) DEM_RETURN_IF_ERROR(n->String().status());
   if (std::optional<JsonNode> n = r.Get("simulation"))
     DEM_RETURN_IF_ERROR(ParseSimulation(*n, &scene->options));
@@ -354,8 +359,13 @@ Status ParseRoot(const JsonNode& root, Scene* scene) {
   }
   if (std::optional<JsonNode> n = r.Get("walls")) DEM_RETURN_IF_ERROR(ParseWalls(*n, scene));
   if (std::optional<JsonNode> n = r.Get("sinks")) DEM_RETURN_IF_ERROR(ParseSinks(*n, scene));
-  DEM_SCENE_ASSIGN(JsonNode insertion, r.Require("insertion"));
-  DEM_RETURN_IF_ERROR(ParseInsertion(insertion, scene));
+  if (std::optional<JsonNode> n = r.Get("factories"))
+    DEM_RETURN_IF_ERROR(ParseFactories(*n, scene));
+  // Without factories, something must be inserted at the start.
+  if (scene->factories.empty() || r.Has("insertion")) {
+    DEM_SCENE_ASSIGN(JsonNode insertion, r.Require("insertion"));
+    DEM_RETURN_IF_ERROR(ParseInsertion(insertion, scene, scene->factories.empty() ? 1 : 0));
+  }
   DEM_SCENE_ASSIGN(JsonNode stages, r.Require("stages"));
   DEM_RETURN_IF_ERROR(ParseStages(stages, scene));
   if (std::optional<JsonNode> n = r.Get("outputs"))

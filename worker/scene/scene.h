@@ -89,6 +89,39 @@ struct InsertionBlock {
   bool imported() const { return !file.empty(); }
 };
 
+// Where a factory inserts: a box, a cylinder, or a face (rectangle, disc) on which the bodies'
+// centres lie (within their bounding radius of it).
+struct FactoryRegion {
+  enum class Kind { kBox, kCylinder, kRectangle, kDisc };
+  Kind kind = Kind::kBox;
+  Eigen::Vector3d lo = Eigen::Vector3d::Zero(), hi = Eigen::Vector3d::Zero();  // box, m
+  // Cylinder: the centre of its base, its axis (unit), radius and height. Disc: its centre,
+  // normal (unit, as `axis`) and radius. Rectangle: centre and perpendicular half-extents.
+  Eigen::Vector3d center = Eigen::Vector3d::Zero(), axis = Eigen::Vector3d::UnitZ();
+  double radius = 0, height = 0;
+  Eigen::Vector3d half_u = Eigen::Vector3d::Zero(), half_v = Eigen::Vector3d::Zero();
+};
+
+// Insertion over time (as LIGGGHTS's insert/rate/region, EDEM's dynamic factories): every
+// `interval` of the run stage from `start` to `end`, the bodies due by then at `rate`
+// (bodies/s, one template) or `mass_rate` (kg/s, a mix by mass fraction) are placed in the
+// region clear of every body and wall; what does not fit is tried again at the next insertion.
+struct Factory {
+  std::string name;
+  std::vector<InsertionComponent> components;
+  double rate = 0;       // bodies/s; 0 when mass_rate is used
+  double mass_rate = 0;  // kg/s
+  double start = 0, end = std::numeric_limits<double>::infinity();  // s, run-stage clock
+  double interval = 0.01;  // s between insertions
+  FactoryRegion region;
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  // m/s
+  double velocity_spread = 0;  // m/s: each component + uniform in [-spread, spread]
+  uint64_t seed = 1;
+  double min_gap = 0;        // m
+  long max_attempts = 1000;  // random tries per body at each insertion
+  bool random_orientation = true;
+};
+
 struct SettleStage {
   bool enabled = false;
   double kinetic_energy_per_body = 0;  // J; settled when below this for `sustain`
@@ -128,6 +161,7 @@ struct Scene {
   std::vector<WallSpec> walls;
   std::vector<Sink> sinks;  // regions that remove the bodies entering them (both stages)
   std::vector<InsertionBlock> insertion;
+  std::vector<Factory> factories;  // insertion over time, in the run stage
   SettleStage settle;
   RunStage run;
   OutputOptions outputs;
@@ -136,7 +170,8 @@ struct Scene {
   int FindTemplate(std::string_view name) const;  // -1 if none
   // Sorted distinct groups used by the insertion blocks.
   std::vector<int> Groups() const;
-  // Latest keyframe time or finite removal time of any wall, s (0 if none).
+  // Latest keyframe time or finite removal time of any wall, or finite end of a factory, s
+  // (0 if none): the run does not stop at rest before it.
   double LastWallEvent() const;
   bool WallsMove() const;
 };

@@ -156,6 +156,25 @@ Status CheckSceneSize(const Scene& scene, const Simulation& sim,
         t_min = std::min(t_min, RayleighTime(s * r, m.density, m.shear_modulus, m.poisson_ratio));
     }
   }
+  // Factories: all they can insert by the end of the run (or their own end), each body at
+  // its smallest size.
+  const double run_end = std::isfinite(scene.run.time) ? scene.run.time : scene.run.max_time;
+  for (const Factory& f : scene.factories) {
+    const double span = std::max(0.0, std::min(f.end, run_end) - f.start);
+    for (const InsertionComponent& c : f.components) {
+      const int ti = scene.FindTemplate(c.template_name);
+      const PreparedClump& pc = sim.prepared_template(template_ids[ti]);
+      const double s = scene.templates[ti].size.MinScale(EquivalentDiameter(pc));
+      const double n = f.rate > 0 ? f.rate * (span + f.interval)
+                                  : c.mass_fraction * f.mass_rate * (span + f.interval) /
+                                        (pc.props.mass * s * s * s);
+      spheres += n * static_cast<double>(pc.radii.size());
+      const int mi = scene.FindMaterial(scene.templates[ti].material);
+      const Material& m = scene.materials[mi >= 0 ? mi : 0];
+      for (double r : pc.radii)
+        t_min = std::min(t_min, RayleighTime(s * r, m.density, m.shear_modulus, m.poisson_ratio));
+    }
+  }
   if (!(spheres <= kMaxSpheres))
     return Status::InvalidArgument(
         scene.source + ": insertion: the blocks ask for " + Short(spheres) +
@@ -293,6 +312,28 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
                                    const std::function<bool()>& cancelled) {
   SimulationOptions so = scene.options;
   if (options.threads >= 0) so.threads = options.threads;
+  // With factories the step and the skin cannot wait for the bodies (there may be none at the
+  // start): both follow from the smallest sphere any template can give, its smallest size
+  // included (a volume-equivalent diameter's scale is taken from the spheres' own bound).
+  if (!scene.factories.empty() && (so.time_step == 0 || so.skin == 0)) {
+    double t_min = INFINITY, r_min = INFINITY;
+    for (const TemplateSpec& t : scene.templates) {
+      const int mi = scene.FindMaterial(t.material);
+      const Material& m = scene.materials[mi >= 0 ? mi : 0];
+      double smallest = INFINITY, volume = 0;
+      for (const SphereSpec& sp : t.shape.spheres) {
+        smallest = std::min(smallest, sp.radius);
+        volume += 4.0 / 3.0 * 3.14159265358979323846 * sp.radius * sp.radius * sp.radius;
+      }
+      // The union's volume is at most the spheres' sum: its diameter bound gives the least scale.
+      const double scale = t.size.MinScale(std::cbrt(6.0 * volume / 3.14159265358979323846));
+      r_min = std::min(r_min, scale * smallest);
+      t_min = std::min(t_min, RayleighTime(scale * smallest, m.density, m.shear_modulus,
+                                           m.poisson_ratio));
+    }
+    if (so.time_step == 0) so.time_step = so.rayleigh_fraction * t_min;
+    if (so.skin == 0) so.skin = 0.5 * r_min;
+  }
   BuiltScene built;
   built.sim = std::make_unique<Simulation>(so);
   Simulation& sim = *built.sim;
@@ -350,6 +391,11 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
   }
   DEM_RETURN_IF_ERROR(CheckSceneSize(scene, sim, template_ids, imported));
   DEM_RETURN_IF_ERROR(InsertBodies(scene, table, std::move(imported), cancelled, &built));
+  // Groups the factories will insert have their columns from the start.
+  std::set<int> groups(built.groups.begin(), built.groups.end());
+  for (const Factory& f : scene.factories)
+    for (const InsertionComponent& c : f.components) groups.insert(c.group);
+  built.groups.assign(groups.begin(), groups.end());
   DEM_RETURN_IF_ERROR(sim.Initialize().WithPrefix(scene.source));
   built.plane_half_size = PlaneHalfSize(scene);
   return built;

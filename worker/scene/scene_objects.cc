@@ -236,7 +236,112 @@ Status ParseBlock(const JsonNode& node, const Scene& scene, int index, Insertion
   return Status::Ok();
 }
 
+Status ParseRegion(const JsonNode& node, FactoryRegion* g) {
+  if (!node.value().is_object()) return ObjectReader::Open(node, {}).status();
+  const Json* type = node.value().Find("type");
+  const char* kinds = "one of \"box\", \"cylinder\", \"rectangle\", \"disc\"";
+  if (type == nullptr || !type->is_string())
+    return node.Error(std::string("\"type\" is required: ") + kinds);
+  const std::string& t = type->string();
+  const NumberRange length = NumberRange::Positive("m");
+  if (t == "box") {
+    g->kind = FactoryRegion::Kind::kBox;
+    DEM_SCENE_OPEN(r, node, {"type", "lo", "hi"});
+    DEM_RETURN_IF_ERROR(r.RequiredVector3("lo", &g->lo));
+    DEM_RETURN_IF_ERROR(r.RequiredVector3("hi", &g->hi));
+    for (int i = 0; i < 3; ++i)
+      if (!(g->hi[i] > g->lo[i]))
+        return r.Get("hi")->Element(i).Error("must be > lo[" + std::to_string(i) + "] (" +
+                                             FormatNumber(g->lo[i]) + " m), got " +
+                                             FormatNumber(g->hi[i]));
+    return Status::Ok();
+  }
+  if (t == "cylinder" || t == "disc") {
+    const bool cyl = t == "cylinder";
+    g->kind = cyl ? FactoryRegion::Kind::kCylinder : FactoryRegion::Kind::kDisc;
+    std::vector<std::string_view> keys = {"type", "center", "radius"};
+    keys.push_back(cyl ? "axis" : "normal");
+    if (cyl) keys.push_back("height");
+    DEM_SCENE_OPEN(r, node, keys);
+    DEM_RETURN_IF_ERROR(r.RequiredVector3("center", &g->center));
+    const char* dir = cyl ? "axis" : "normal";
+    g->axis = Eigen::Vector3d::UnitZ();
+    DEM_RETURN_IF_ERROR(r.Vector3(dir, &g->axis, NumberRange::Any()));
+    if (!(g->axis.norm() > 0)) return r.Get(dir)->Error("must be a non-zero vector");
+    g->axis.normalize();
+    DEM_RETURN_IF_ERROR(r.RequiredNumber("radius", length, &g->radius));
+    if (cyl) DEM_RETURN_IF_ERROR(r.RequiredNumber("height", length, &g->height));
+    return Status::Ok();
+  }
+  if (t == "rectangle") {
+    g->kind = FactoryRegion::Kind::kRectangle;
+    DEM_SCENE_OPEN(r, node, {"type", "center", "half_u", "half_v"});
+    DEM_RETURN_IF_ERROR(r.RequiredVector3("center", &g->center));
+    DEM_RETURN_IF_ERROR(r.RequiredVector3("half_u", &g->half_u));
+    DEM_RETURN_IF_ERROR(r.RequiredVector3("half_v", &g->half_v));
+    if (!(g->half_u.norm() > 0)) return r.Get("half_u")->Error("must be a non-zero vector");
+    if (!(g->half_v.norm() > 0)) return r.Get("half_v")->Error("must be a non-zero vector");
+    if (std::abs(g->half_u.dot(g->half_v)) > 1e-9 * g->half_u.norm() * g->half_v.norm())
+      return r.Get("half_v")->Error("must be perpendicular to half_u");
+    return Status::Ok();
+  }
+  return node.Member(*type, "type").Error("unknown region type \"" + t + "\" (allowed: box, cylinder, rectangle, disc)");
+}
+
+Status ParseFactory(const JsonNode& node, const Scene& scene, int index, Factory* f) {
+  DEM_SCENE_OPEN(r, node,
+                 {"name", "template", "templates", "rate", "mass_rate", "start", "end",
+                  "interval", "region", "seed", "group", "velocity", "velocity_spread", "min_gap",
+                  "max_attempts", "random_orientation"});
+  f->name = "factories[" + std::to_string(index) + "]";
+  DEM_RETURN_IF_ERROR(r.String("name", &f->name));
+  DEM_RETURN_IF_ERROR(CheckName(r, "name"));
+  int group = 0;
+  DEM_RETURN_IF_ERROR(r.Integer("group", 0, 1000, &group));
+  InsertionBlock components;
+  DEM_RETURN_IF_ERROR(ParseComponents(r, scene, group, &components));
+  f->components = std::move(components.components);
+  if (r.Has("rate") == r.Has("mass_rate"))
+    return node.Error("give exactly one of \"rate\" (bodies/s) or \"mass_rate\" (kg/s)");
+  if (std::optional<JsonNode> n = r.Get("rate")) {
+    if (f->components.size() != 1)
+      return n->Error("a mix of templates is inserted by \"mass_rate\" (kg/s), not by rate");
+    DEM_SCENE_ASSIGN(f->rate, n->Number(NumberRange::Interval(0, false, 1e9, true, "bodies/s")));
+  }
+  DEM_RETURN_IF_ERROR(r.Number("mass_rate", NumberRange::Positive("kg/s"), &f->mass_rate));
+  DEM_RETURN_IF_ERROR(r.Number("start", NumberRange::NonNegative("s"), &f->start));
+  DEM_RETURN_IF_ERROR(r.Number("end", NumberRange::NonNegative("s"), &f->end));
+  if (!(f->end > f->start))
+    return r.Get("end")->Error("must be > start (" + FormatNumber(f->start) + " s), got " +
+                               FormatNumber(f->end));
+  DEM_RETURN_IF_ERROR(r.Number("interval", NumberRange::Positive("s"), &f->interval));
+  DEM_SCENE_ASSIGN(JsonNode region, r.Require("region"));
+  DEM_RETURN_IF_ERROR(ParseRegion(region, &f->region));
+  if (std::optional<JsonNode> n = r.Get("seed")) {
+    DEM_SCENE_ASSIGN(long seed, n->Integer(0, 1L << 53));
+    f->seed = static_cast<uint64_t>(seed);
+  }
+  DEM_RETURN_IF_ERROR(r.Vector3("velocity", &f->velocity, NumberRange::Any("m/s")));
+  DEM_RETURN_IF_ERROR(
+      r.Number("velocity_spread", NumberRange::NonNegative("m/s"), &f->velocity_spread));
+  DEM_RETURN_IF_ERROR(r.Number("min_gap", NumberRange::NonNegative("m"), &f->min_gap));
+  if (std::optional<JsonNode> n = r.Get("max_attempts")) {
+    DEM_SCENE_ASSIGN(f->max_attempts, n->Integer(1, 100000000));
+  }
+  return r.Bool("random_orientation", &f->random_orientation);
+}
+
 }  // namespace
+
+Status ParseFactories(const JsonNode& node, Scene* scene) {
+  DEM_SCENE_ASSIGN(std::vector<JsonNode> items, node.Array());
+  for (size_t i = 0; i < items.size(); ++i) {
+    Factory f;
+    DEM_RETURN_IF_ERROR(ParseFactory(items[i], *scene, static_cast<int>(i), &f));
+    scene->factories.push_back(std::move(f));
+  }
+  return Status::Ok();
+}
 
 Status ParseWalls(const JsonNode& node, Scene* scene) {
   DEM_SCENE_ASSIGN(std::vector<JsonNode> items, node.Array());
@@ -297,8 +402,8 @@ Status ParseSinks(const JsonNode& node, Scene* scene) {
   return Status::Ok();
 }
 
-Status ParseInsertion(const JsonNode& node, Scene* scene) {
-  DEM_SCENE_ASSIGN(std::vector<JsonNode> items, node.Array(1));
+Status ParseInsertion(const JsonNode& node, Scene* scene, size_t min_blocks) {
+  DEM_SCENE_ASSIGN(std::vector<JsonNode> items, node.Array(min_blocks));
   for (size_t i = 0; i < items.size(); ++i) {
     InsertionBlock b;
     DEM_RETURN_IF_ERROR(ParseBlock(items[i], *scene, static_cast<int>(i), &b));

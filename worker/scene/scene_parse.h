@@ -35,7 +35,8 @@ Status CheckMaterialName(const Scene& scene, const JsonNode& node, const std::st
 Status ParseMaterialRef(const ObjectReader& r, const Scene& scene, std::string* out);
 
 Status ParseWalls(const JsonNode& node, Scene* scene);
-Status ParseInsertion(const JsonNode& node, Scene* scene);
+Status ParseInsertion(const JsonNode& node, Scene* scene, size_t min_blocks = 1);
+Status ParseFactories(const JsonNode& node, Scene* scene);
 Status ParseSinks(const JsonNode& node, Scene* scene);
 
 }  // namespace dem::scene

@@ -46,14 +46,22 @@ double DrawScale(const SizeDistribution& d, std::mt19937_64& g) {
 // ln(d) implies: per ln(d), proportional to d^-3.
 // The diameter is then put in its class: the interval cut into equal steps of ln(d) no wider
 // than ln(kScaleStep), each class at its step's middle, so that no body leaves its interval.
+struct SieveSteps {
+  double n, w;
+};
+SieveSteps StepsOf(double a, double b) {
+  const double span = std::log(b / a);
+  const double n = std::max(1.0, std::ceil(span / std::log(kScaleStep) - 1e-9));
+  return {n, span / n};
+}
+double ClassDiameter(double a, SieveSteps st, double j) { return a * std::exp((j + 0.5) * st.w); }
+
 double DrawInInterval(double a, double b, std::mt19937_64& g) {
   const double ia = 1.0 / (a * a * a), ib = 1.0 / (b * b * b);
   const double d = std::cbrt(1.0 / (ia - Uniform(g) * (ia - ib)));
-  const double span = std::log(b / a);
-  const double n = std::max(1.0, std::ceil(span / std::log(kScaleStep) - 1e-9));
-  const double w = span / n;
-  const double j = std::min(n - 1, std::max(0.0, std::floor(std::log(d / a) / w)));
-  return a * std::exp((j + 0.5) * w);
+  const SieveSteps st = StepsOf(a, b);
+  const double j = std::min(st.n - 1, std::max(0.0, std::floor(std::log(d / a) / st.w)));
+  return ClassDiameter(a, st, j);
 }
 
 }  // namespace
@@ -62,6 +70,24 @@ double SizeDistribution::MinScale(double unit_diameter) const {
   if (kind == Kind::kNone) return 1.0;
   if (kind == Kind::kSieve) return diameters.front() / unit_diameter;
   return min;
+}
+
+std::vector<double> AllClassScales(const SizeDistribution& d, double unit_diameter) {
+  std::vector<double> out;
+  if (d.kind == SizeDistribution::Kind::kNone) return {1.0};
+  if (d.kind == SizeDistribution::Kind::kSieve) {
+    for (size_t k = 0; k + 1 < d.diameters.size(); ++k) {
+      if (!(d.passing[k + 1] > d.passing[k])) continue;
+      const SieveSteps st = StepsOf(d.diameters[k], d.diameters[k + 1]);
+      for (double j = 0; j < st.n; ++j)
+        out.push_back(ClassDiameter(d.diameters[k], st, j) / unit_diameter);
+    }
+    return out;
+  }
+  const double step = std::log(kScaleStep);
+  const long k0 = std::lround(std::log(d.min) / step), k1 = std::lround(std::log(d.max) / step);
+  for (long k = k0; k <= k1; ++k) out.push_back(std::exp(static_cast<double>(k) * step));
+  return out;
 }
 
 double QuantizeScale(double s) {

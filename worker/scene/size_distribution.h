@@ -37,6 +37,10 @@ struct SizeDistribution {
 // The scale of the class holding `s`: kScaleStep^round(ln s / ln kScaleStep).
 double QuantizeScale(double s);
 
+// Every class scale the distribution can give, ascending (a factory makes their templates
+// before its first insertion, so that a resumed run has the same ones).
+std::vector<double> AllClassScales(const SizeDistribution& d, double unit_diameter);
+
 struct SizeClass {
   double scale = 1;  // quantized
   long count = 0;    // bodies
