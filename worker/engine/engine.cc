@@ -267,7 +267,11 @@ void Engine::BuildSpeciesTable() {
   num_species = static_cast<int>(keys.size());
   species_table.clear();
   if (num_species == 0) {
+    // No table (no body yet, or more species than kMaxSpecies: size classes): every contact
+    // computes R* and m* itself. The lane loop still reads entry 0 before it sees species -1,
+    // so one entry stays; with none it read through a null pointer.
     for (SphereKin& kin : s.k) kin.species = -1;
+    species_table.assign(1, SpeciesPair{});
     return;
   }
   species_table.resize(num_species * num_species);
