@@ -15,6 +15,9 @@
 #include <vector>
 
 #include "model/flags.h"
+#include "worker/analysis/repose.h"
+#include "worker/scene/body_import.h"
+#include "worker/scene/json_reader.h"
 #include "worker/scenario/case_runner.h"
 #include "worker/scenario/case_file.h"
 #include "worker/scenario/flume.h"
@@ -291,6 +294,86 @@ int SweepStatsCommand(const std::vector<std::string>& args) {
   return kExitOk;
 }
 
+constexpr char kReposeUsage[] =
+    "usage: dem-worker repose SCENE.json SNAP.csv [--center X,Y] [--bin M] [--flank LO,HI]\n"
+    "                         [--profile FILE.csv]\n"
+    "\n"
+    "The angle of repose of a heap at rest, from a snapshot CSV of the scene's run\n"
+    "(outputs.formats [\"csv\"]; the scene gives the templates' sizes). The heap's axis is\n"
+    "vertical through --center (default: the bodies' centre of mass); each body's top, z plus\n"
+    "its bounding radius, is binned by distance from the axis (--bin, default the mean body\n"
+    "diameter); the profile is the highest top per bin above the lowest body's bottom; a\n"
+    "least-squares line through the bins between LO and HI of the apex height (--flank,\n"
+    "default 0.2,0.8) gives the angle (docs/scene-format.md, \"Angle of repose\").\n"
+    "--profile writes the profile (rho_m,height_m,flank). The last line printed is\n"
+    "  angle_of_repose_deg: A\n";
+
+int ReposeCommand(const std::vector<std::string>& args) {
+  const dem::Args a(args, {"help"});
+  const std::vector<std::string>& pos = a.positional();
+  if (a.Has("help") || std::find(pos.begin(), pos.end(), "-h") != pos.end()) {
+    std::fputs(kReposeUsage, stdout);
+    return kExitOk;
+  }
+  if (!a.error().empty()) return UsageError(a.error(), kReposeUsage);
+  if (const std::string u = a.Unknown({"center", "bin", "flank", "profile"}); !u.empty())
+    return UsageError("unknown option '" + u + "'", kReposeUsage);
+  if (a.positional().size() != 2)
+    return UsageError("give the scene file and the snapshot CSV", kReposeUsage);
+  dem::analysis::ReposeOptions o;
+  std::string err;
+  std::vector<double> v;
+  if (a.Has("center")) {
+    if (!dem::ParseDoubles("--center", a.Get("center"), &v, &err) || v.size() != 2)
+      return UsageError(err.empty() ? "--center takes X,Y (m)" : err, kReposeUsage);
+    o.center_given = true, o.cx = v[0], o.cy = v[1];
+  }
+  if (a.Has("bin") && (!dem::ParseDouble("--bin", a.Get("bin"), &o.bin_width, &err) ||
+                         !(o.bin_width > 0)))
+    return UsageError(err.empty() ? "--bin must be > 0 m" : err, kReposeUsage);
+  if (a.Has("flank")) {
+    v.clear();
+    if (!dem::ParseDoubles("--flank", a.Get("flank"), &v, &err) || v.size() != 2)
+      return UsageError(err.empty() ? "--flank takes LO,HI (fractions of the apex height)" : err,
+                        kReposeUsage);
+    o.flank_lo = v[0], o.flank_hi = v[1];
+  }
+  const std::string& scene_path = a.positional()[0];
+  dem::Result<std::string> text = dem::scene::ReadTextFile(scene_path, "scene file");
+  if (!text.ok()) return std::fprintf(stderr, "dem-worker: %s\n", text.status().message().c_str()), kExitBadInput;
+  const std::filesystem::path parent = std::filesystem::path(scene_path).parent_path();
+  dem::Result<dem::scene::Scene> scene = dem::scene::ParseScene(
+      *text, scene_path, parent.empty() ? "" : parent.string() + "/");
+  if (!scene.ok()) return std::fprintf(stderr, "dem-worker: %s\n", scene.status().message().c_str()), kExitBadInput;
+  dem::Simulation sim;
+  dem::Result<std::vector<dem::BodyInit>> read =
+      dem::scene::ReadBodiesFile(*scene, a.positional()[1], &sim);
+  if (!read.ok()) return std::fprintf(stderr, "dem-worker: %s\n", read.status().message().c_str()), kExitBadInput;
+  std::vector<dem::analysis::HeapBody> heap;
+  for (const dem::BodyInit& b : *read) {
+    const dem::PreparedClump& pc = sim.prepared_template(b.template_id);
+    heap.push_back({b.position.x(), b.position.y(), b.position.z(), pc.bounding_radius, pc.props.mass});
+  }
+  const std::vector<dem::analysis::HeapBody>* bodies = &heap;
+  dem::Result<dem::analysis::ReposeResult> r = dem::analysis::FitRepose(*bodies, o);
+  if (!r.ok()) return std::fprintf(stderr, "dem-worker: %s: %s\n", a.positional()[1].c_str(), r.status().message().c_str()), kExitBadInput;
+  if (a.Has("profile")) {
+    FILE* f = std::fopen(a.Get("profile").c_str(), "w");
+    if (f == nullptr) return std::fprintf(stderr, "dem-worker: %s: cannot write\n", a.Get("profile").c_str()), kExitFailure;
+    std::fprintf(f, "rho_m,height_m,flank\n");
+    for (size_t k = 0; k < r->rho.size(); ++k) {
+      const bool flank = r->height[k] >= o.flank_lo * r->apex_height && r->height[k] <= o.flank_hi * r->apex_height;
+      std::fprintf(f, "%.9g,%.9g,%d\n", r->rho[k], r->height[k], flank ? 1 : 0);
+    }
+    if (std::fclose(f) != 0) return std::fprintf(stderr, "dem-worker: %s: write failed\n", a.Get("profile").c_str()), kExitFailure;
+  }
+  std::printf("bodies: %zu\naxis_m: %.6g,%.6g\nfloor_z_m: %.6g\napex_height_m: %.6g\n", bodies->size(),
+              r->cx, r->cy, r->floor_z, r->apex_height);
+  std::printf("bin_m: %.6g\nflank_bins: %d\nflank_r2: %.4f\nangle_of_repose_deg: %.3f\n", r->bin_width,
+              r->flank_bins, r->r2, r->angle_deg);
+  return kExitOk;
+}
+
 const Command kCommands[] = {
     {"run", "run a flume case or a scene file offline and write its outputs", kRunUsage,
      RunCommand},
@@ -298,6 +381,8 @@ const Command kCommands[] = {
      kPresetsUsage, PresetsCommand},
     {"sweep-stats", "statistics of finished cases (result.json files) as a sweep",
      kSweepStatsUsage, SweepStatsCommand},
+    {"repose", "the angle of repose of a heap at rest, from a snapshot CSV", kReposeUsage,
+     ReposeCommand},
     {"serve", "lease cases from demd, run them and upload the results (the service)",
      dem::serve::kServeUsage, dem::serve::ServeCommand},
 };

@@ -262,4 +262,27 @@ Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBl
   return bodies;
 }
 
+Result<std::vector<BodyInit>> ReadBodiesFile(const Scene& scene, const std::string& path,
+                                             Simulation* sim) {
+  for (const Material& m : scene.materials) sim->AddMaterial(m);
+  std::vector<int> ids;
+  for (const TemplateSpec& t : scene.templates) {
+    Result<int> id = sim->AddTemplate(t.shape, scene.FindMaterial(t.material));
+    if (!id.ok()) return id.status().WithPrefix(scene.source + ": templates (" + t.shape.name + ")");
+    ids.push_back(*id);
+  }
+  std::map<std::pair<int, double>, int> scaled;
+  const TemplateOf template_of = [&](int index, double scale) -> Result<int> {
+    if (scale == 1.0) return ids[index];
+    const auto key = std::make_pair(index, scale);
+    if (auto it = scaled.find(key); it != scaled.end()) return it->second;
+    Result<int> id = sim->AddScaledTemplate(ids[index], scale);
+    if (id.ok()) scaled[key] = *id;
+    return id;
+  };
+  InsertionBlock b;
+  b.file = path;
+  return ImportBodies(scene, b, path, template_of, *sim);
+}
+
 }  // namespace dem::scene

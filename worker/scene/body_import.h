@@ -38,6 +38,12 @@ Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBl
                                            const TemplateOf& template_of,
                                            const Simulation& sim);
 
+// The bodies of a CSV file `path` (as above) against the scene's templates alone: `sim` gets
+// the scene's materials and templates (and any scaled copies), which the bodies' template ids
+// refer to. For analysing a snapshot (dem-worker repose).
+Result<std::vector<BodyInit>> ReadBodiesFile(const Scene& scene, const std::string& path,
+                                             Simulation* sim);
+
 }  // namespace dem::scene
 
 #endif  // DEMSVC_WORKER_SCENE_BODY_IMPORT_H_
