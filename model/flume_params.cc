@@ -42,6 +42,8 @@ constexpr Field kFields[] = {
     {"snapshot_interval_s", &FlumeParams::snapshot_interval_s},
     {"fill_lattice", &FlumeParams::fill_lattice},
     {"fill_speed_m_s", &FlumeParams::fill_speed_m_s},
+    {"barrier_distance_m", &FlumeParams::barrier_distance_m},
+    {"barrier_height_m", &FlumeParams::barrier_height_m},
 };
 
 std::string Num(double v) {
@@ -149,11 +151,17 @@ Status FlumeParams::Validate() const {
       {"max_run_time_s", max_run_time_s, 0, 1e5, true, false},
       {"sample_interval_s", sample_interval_s, 0, 1e4, true, false},
       {"snapshot_interval_s", snapshot_interval_s, 0, 1e4, false, false},
+      {"barrier_distance_m", barrier_distance_m, 0, 1000, false, false},
+      {"barrier_height_m", barrier_height_m, 0, 100, true, false},
   };
   for (const Check& c : checks) DEM_RETURN_IF_ERROR(Range(c.name, c.v, c.lo, c.hi, c.lo_open, c.hi_open));
   if (fill_lattice != 0 && fill_lattice != 1)
     return Status::InvalidArgument("fill_lattice must be 0 (at random) or 1 (on a lattice), got " +
                                    Num(fill_lattice));
+  if (barrier_distance_m >= plate_length_m)
+    return Status::InvalidArgument("barrier_distance_m (" + Num(barrier_distance_m) +
+                                   ") must be below plate_length_m (" + Num(plate_length_m) +
+                                   "): the barrier stands on the plate");
   if (coarse_diameter_m < fine_diameter_m)
     return Status::InvalidArgument("coarse_diameter_m (" + Num(coarse_diameter_m) +
                                    ") must not be below fine_diameter_m (" +

@@ -35,6 +35,11 @@ struct FlumeParams {
   double box_length_m = 0.4;            // along the chute, from its top end to the gate
   double box_height_m = 0.2;            // normal to the chute floor (the box's lid)
   double volume_ratio = 46.9;           // coarse / fine particle volume
+  // A rigid barrier across the base plate (a wall named "barrier": its force and torque are in
+  // timeseries.csv and summary.json): its distance from the toe line along the plate, m (0:
+  // none), and its height, m.
+  double barrier_distance_m = 0;
+  double barrier_height_m = 0.1;
 
   // --- how the case is run ---
   // Time step as a fraction of the Rayleigh time of the fine base sphere (0.2 = the engine's

@@ -441,4 +441,59 @@ TEST(FlumeCaseTest, StoppedAndResumedCaseGivesTheSameResult) {
 }
 
 }  // namespace
+// A rigid barrier across the plate (barrier_distance_m): the flow that ran out past it without
+// the barrier is held behind it, and the barrier's loads are reported (summary.json's
+// wall_loads, load point at its foot): pushed downstream (+y), its peak above its mean over the
+// run, and the moment about its foot that tips it forward (-x about the foot: the resultant
+// acts above the foot, +y force at positive z).
+TEST(FlumeCaseTest, ABarrierHoldsTheDepositAndReportsItsLoads) {
+  const std::string root = testing::TempDir() + "/flume_barrier_test";
+  std::filesystem::remove_all(root);
+  auto run = [&](double barrier, const std::string& dir) {
+    CaseSpec c;
+    c.slope_deg = 65;
+    c.stone_pct = 0;
+    c.preset = "tiny";
+    if (barrier > 0) c.overrides = {{"barrier_distance_m", barrier}, {"barrier_height_m", 0.4}};
+    CaseRunOptions o;
+    o.out_dir = dir;
+    o.progress = nullptr;
+    o.threads = 1;
+    return RunCase(c, o);
+  };
+  Result<CaseResult> open = Status::Internal("not run");
+  std::thread t([&] { open = run(0, root + "/open"); });
+  Result<CaseResult> held = run(0.25, root + "/held");
+  t.join();
+  ASSERT_TRUE(open.ok()) << open.status().message();
+  ASSERT_TRUE(held.ok()) << held.status().message();
+  ASSERT_GT(open->scalars.at("runout_m"), 0.35);  // without it the flow goes well past 0.25 m
+  EXPECT_LE(held->scalars.at("runout_m"), 0.25 + 0.03);
+  std::ifstream in(root + "/held/summary.json");
+  std::stringstream text;
+  text << in.rdbuf();
+  const std::string s = text.str();
+  const size_t at = s.find("\"wall\": \"barrier\"");
+  ASSERT_NE(at, std::string::npos) << s;
+  auto number_after = [&](const std::string& key, int element) {
+    size_t k = s.find("\"" + key + "\"", at);
+    EXPECT_NE(k, std::string::npos) << key;
+    k = s.find(':', k) + 1;
+    for (int e = 0; e < element; ++e) k = s.find(',', k) + 1;
+    while (s[k] == ' ' || s[k] == '[' || s[k] == '\n') ++k;
+    return std::stod(s.substr(k));
+  };
+  const double peak = number_after("peak_force_N", 0);
+  const double impulse_y = number_after("impulse_N_s", 1);
+  ASSERT_FALSE(held->series.empty());
+  const double run_time = held->series.back().time;
+  EXPECT_GT(impulse_y, 0);
+  EXPECT_GT(peak, impulse_y / run_time);
+  EXPECT_LT(number_after("angular_impulse_N_m_s", 0), 0);
+  std::printf("  barrier at 0.25 m: peak %.1f N, impulse %.2f N s over %.2f s; runout %.3f m "
+              "(open: %.3f m)\n",
+              peak, impulse_y, run_time, held->scalars.at("runout_m"),
+              open->scalars.at("runout_m"));
+}
+
 }  // namespace dem::scenario

@@ -73,9 +73,10 @@ TEST(CaseRulesTest, TheFileDemdAndTheWorkerAcceptAndRefuseTheSameValues) {
     // The file: parsed, then the rules.
     const Result<scenario::CaseSpec> file = scenario::ParseCase(text, "case.json");
     EXPECT_EQ(file.ok(), p.ok) << file.status().message();
-    if (!file.ok())
+    if (!file.ok()) {
       EXPECT_NE(file.status().message().find(p.field), std::string::npos)
           << file.status().message();
+    }
     // Read without the rules, to carry the same values into the message.
     scenario::CaseSpec raw;
     {
@@ -97,8 +98,9 @@ TEST(CaseRulesTest, TheFileDemdAndTheWorkerAcceptAndRefuseTheSameValues) {
     // demd at submission.
     const Status demd = server::ValidateCase(message, "spec", true);
     EXPECT_EQ(demd.ok(), p.ok) << demd.message();
-    if (!demd.ok())
+    if (!demd.ok()) {
       EXPECT_NE(demd.message().find("spec." + p.field), std::string::npos) << demd.message();
+    }
     // The worker with a lease (an older demd's, say): read, then the parameters it runs.
     const Result<scenario::CaseSpec> leased = CaseFromProto(message, "spec.");
     ASSERT_TRUE(leased.ok()) << leased.status().message();

@@ -185,6 +185,14 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   sc.walls.push_back(gate);
   sc.walls.push_back(Rect("base_plate", {0, 0.5 * p.plate_length_m, 0},
                           {0, 0.5 * p.plate_length_m, 0}, {0.5 * p.plate_width_m, 0, 0}));
+  if (p.barrier_distance_m > 0) {
+    const double bh = p.barrier_height_m;
+    scene::WallSpec barrier = Rect("barrier", {0, p.barrier_distance_m, 0.5 * bh},
+                                   {0.5 * p.plate_width_m, 0, 0}, {0, 0, 0.5 * bh});
+    barrier.has_load_point = true;
+    barrier.load_point = {0, p.barrier_distance_m, 0};  // its foot: the overturning moment
+    sc.walls.push_back(barrier);
+  }
   scene::WallSpec floor;
   floor.name = "catch_floor";
   floor.type = scene::WallType::kPlane;
