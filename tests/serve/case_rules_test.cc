@@ -106,8 +106,9 @@ TEST(CaseRulesTest, TheFileDemdAndTheWorkerAcceptAndRefuseTheSameValues) {
     ASSERT_TRUE(leased.ok()) << leased.status().message();
     const Result<scenario::FlumeParams> params = leased->Params("spec.");
     EXPECT_EQ(params.ok(), p.ok) << params.status().message();
-    if (!params.ok())
+    if (!params.ok()) {
       EXPECT_EQ(params.status().message(), demd.message()) << "the worker and demd differ";
+    }
   }
 }
 
