@@ -222,7 +222,16 @@ int RunCommand(const std::vector<std::string>& args) {
   ro.cancelled = [] { return g_interrupted != 0; };
   ro.resume_interval_s = f.resume_every;
   ro.resume = !f.fresh;
-  ro.resume_key = "scene " + std::to_string(std::hash<std::string>{}(text.str())) + " engine " +
+  // The imported blocks' files are part of what the run is: another packing, another run.
+  std::string key_text = text.str();
+  for (const dem::scene::InsertionBlock& b : scene->insertion) {
+    if (!b.imported()) continue;
+    std::ifstream in(b.file, std::ios::binary);
+    std::ostringstream bytes;
+    bytes << in.rdbuf();
+    key_text += "\nfile " + b.file + " " + std::to_string(std::hash<std::string>{}(bytes.str()));
+  }
+  ro.resume_key = "scene " + std::to_string(std::hash<std::string>{}(key_text)) + " engine " +
                   dem::scenario::EngineVersion();
   dem::Result<dem::scene::RunSummary> summary = dem::scene::RunScene(*scene, &*built, ro);
   if (!summary.ok()) {

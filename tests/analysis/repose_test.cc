@@ -66,6 +66,14 @@ TEST(ReposeTest, TooSmallAHeapOrFlankIsSaid) {
   ReposeOptions bad;
   bad.flank_lo = 0.9, bad.flank_hi = 0.2;
   EXPECT_FALSE(FitRepose(Cone(30, 0, 0), bad).ok());
+  // One body 1e20 m away: refused by the bins' count (its bin index had overflowed and
+  // written far outside the profile).
+  std::vector<HeapBody> far = Cone(30, 0, 0);
+  far.push_back({1e20, 0, 0.002, 0.002, 1});
+  Result<ReposeResult> c = FitRepose(far, {});
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find("more than 1e6 radial bins"), std::string::npos)
+      << c.status().message();
 }
 
 std::string ReadAll(const std::string& path) {

@@ -254,12 +254,14 @@ TEST(BodyImportTest, BadFilesAreRefusedNamingTheLineAndTheField) {
   EXPECT_NE(many.status().message().find("line 10002: more than 10000 distinct scales"),
             std::string::npos)
       << many.status().message();
-  Write(dir + "packing.csv", "template,x_m,y_m,z_m,scale\nball,0,0,0.01,-1\n");
-  Result<BuiltScene> negative = BuildIn(dir, kImport);
-  ASSERT_FALSE(negative.ok());
-  EXPECT_NE(negative.status().message().find("line 2: scale: must be > 0, got -1"),
-            std::string::npos)
-      << negative.status().message();
+  for (const char* v : {"-1", "0.0001", "2000"}) {
+    Write(dir + "packing.csv", std::string("template,x_m,y_m,z_m,scale\nball,0,0,0.01,") + v + "\n");
+    Result<BuiltScene> out = BuildIn(dir, kImport);
+    ASSERT_FALSE(out.ok()) << v;
+    EXPECT_NE(out.status().message().find(std::string("line 2: scale: must be in [0.001, 1000], got ") + v),
+              std::string::npos)
+        << out.status().message();
+  }
 
   // A device is refused before it is read (/dev/stdin would block; /dev/zero never ends).
   Result<BuiltScene> dev = BuildIn(

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -249,6 +250,96 @@ TEST(FactoryTest, BadFactoriesAreNamed) {
                 "scene.json: factories[0] (pour): the region is too small for template \"ball\""),
             std::string::npos)
       << r.summary.status().message();
+}
+
+// Insertion times closer than the step are one insertion per step, the counts still exact; a
+// factory with more than 1e6 insertion times by the run's end is refused before it starts (an
+// interval of 1e-15 s had spun for minutes inside one step, deaf to SIGTERM).
+TEST(FactoryTest, InsertionTimesWithinAStepAreOneAndTooManyAreRefused) {
+  Ran r = RunPour(Patch(kPour, "\"interval\": 0.01", "\"interval\": 1e-5"), "factory_fine");
+  ASSERT_TRUE(r.summary.ok()) << r.summary.status().message();
+  EXPECT_EQ(r.summary->factories[0].bodies, 45);  // round(1000 / s x 0.045 s)
+  EXPECT_EQ(r.summary->factories[0].insertions, 4500);
+  Ran bad = RunPour(Patch(kPour, "\"interval\": 0.01", "\"interval\": 1e-15"), "factory_spin");
+  ASSERT_FALSE(bad.summary.ok());
+  EXPECT_NE(bad.summary.status().message().find("insertion times by the run's end; at most 1e6"),
+            std::string::npos)
+      << bad.summary.status().message();
+}
+
+// A resume point's factory state that no run could have made is refused (a negative mass in
+// had asked for 1e15 bodies and aborted the worker with bad_alloc).
+TEST(FactoryTest, ACorruptFactoryStateIsRefused) {
+  Result<Scene> s = ParseScene(kPour, "scene.json", "");
+  ASSERT_TRUE(s.ok());
+  Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1});
+  ASSERT_TRUE(b.ok());
+  Result<std::unique_ptr<Factories>> f = Factories::Make(*s, b->sim.get());
+  ASSERT_TRUE(f.ok()) << f.status().message();
+  const std::string good = (*f)->Encode();
+  EXPECT_TRUE((*f)->Decode(good).ok());
+  std::string bad = good;
+  const double negative = -1e10;
+  std::memcpy(&bad[bad.size() - 8], &negative, 8);  // the component's inserted mass
+  EXPECT_FALSE((*f)->Decode(bad).ok());
+  bad = good;
+  const int64_t back = -1;
+  std::memcpy(&bad[8], &back, 8);  // the next insertion's index
+  EXPECT_FALSE((*f)->Decode(bad).ok());
+  EXPECT_FALSE((*f)->Decode(good.substr(0, good.size() - 1)).ok());
+}
+
+// A mass rate with a size distribution: each insertion's few bodies drawn by number keep the
+// sieve's split (half the mass in 4-8 mm), where drawing them by mass had dropped nearly every
+// large body (a coarse share of 0 at 0.002 kg/s). About 25 coarse bodies: 0.5 +- 0.2.
+TEST(FactoryTest, AMassRateKeepsASieveCurvesSplit) {
+  std::string text = Patch(kPour, "{\"name\": \"ball\", \"sphere\": {\"radius\": 0.002}}",
+                           "{\"name\": \"ball\", \"sphere\": {\"radius\": 0.002}, \"size\": "
+                           "{\"distribution\": \"sieve\", \"diameters\": [0.002, 0.004, 0.008], "
+                           "\"passing\": [0, 0.5, 1]}}");
+  text = Patch(text, "\"rate\": 1000", "\"mass_rate\": 0.02");
+  text = Patch(text, "\"end\": 0.1", "\"end\": 0.5");
+  text = Patch(text, "\"time\": 0.045", "\"time\": 0.5");
+  text = Patch(text, "\"templates\"", "\"simulation\": {\"gravity\": [0, 0, 0]},\n  \"templates\"");
+  text = Patch(text, "\"lo\": [-0.03, -0.03, 0.05], \"hi\": [0.03, 0.03, 0.07]",
+               "\"lo\": [-0.1, -0.1, 0.05], \"hi\": [0.1, 0.1, 0.15]");
+  text = Patch(text, "\"velocity\": [0, 0, -1]", "\"velocity\": [0, 0, 0]");
+  Ran r = RunPour(text, "factory_sieve_rate");
+  ASSERT_TRUE(r.summary.ok()) << r.summary.status().message();
+  double coarse = 0, total = 0;
+  for (const BodyState& b : r.sim->TakeSnapshot().bodies) {
+    total += b.mass;
+    if (b.scale > 1.0) coarse += b.mass;  // volume-equivalent diameter above 4 mm
+  }
+  EXPECT_NEAR(total, 0.01, 0.3 * 0.01);
+  EXPECT_NEAR(coarse / total, 0.5, 0.2);
+  std::printf("  sieve by mass rate: %.4f kg, coarse share %.3f\n", total, coarse / total);
+}
+
+// The run does not stop at rest before a factory's first insertion (an empty scene has no
+// kinetic energy), nor before its last.
+TEST(FactoryTest, TheRunIsNotAtRestBeforeTheFactoriesAreDone) {
+  std::string text = Patch(kPour, "\"start\": 0, \"end\": 0.1", "\"start\": 0.05, \"end\": 0.08");
+  text = Patch(text, "{\"time\": 0.045}",
+               "{\"at_rest\": {\"kinetic_energy_per_body\": 2e-6, \"sustain\": 0.005, "
+               "\"max_time\": 2}}");
+  // Rolling resistance, so that the balls do stop rolling on the floor.
+  text = Patch(text, "\"templates\"",
+               "\"default_interaction\": {\"rolling_friction\": 0.3},\n  \"templates\"");
+  Ran r = RunPour(text, "factory_rest");
+  ASSERT_TRUE(r.summary.ok()) << r.summary.status().message();
+  EXPECT_EQ(r.summary->factories[0].bodies, 30);
+  EXPECT_EQ(r.summary->stop_reason, StopReason::kAtRest)
+      << Name(r.summary->stop_reason) << " at " << r.summary->simulated_time << " s";
+  EXPECT_GT(r.summary->simulated_time, 0.08);
+  // Without an end the factory inserts until the run's cap: never at rest before (the empty
+  // scene had stopped "at rest" at 0.005 s, before the first insertion at 0.05 s).
+  std::string endless = Patch(text, "\"start\": 0.05, \"end\": 0.08", "\"start\": 0.05");
+  endless = Patch(endless, "\"max_time\": 2}", "\"max_time\": 0.1}");
+  Ran e = RunPour(endless, "factory_endless");
+  ASSERT_TRUE(e.summary.ok()) << e.summary.status().message();
+  EXPECT_EQ(e.summary->stop_reason, StopReason::kMaxTime) << Name(e.summary->stop_reason);
+  EXPECT_EQ(e.summary->factories[0].bodies, 50);  // insertions at 0.05 ... 0.09 s, 10 each
 }
 
 }  // namespace

@@ -30,11 +30,16 @@ Result<ReposeResult> FitRepose(const std::vector<HeapBody>& bodies, const Repose
   r.bin_width = o.bin_width > 0 ? o.bin_width : d / static_cast<double>(bodies.size());
   double rho_max = 0;
   for (const HeapBody& b : bodies) rho_max = std::max(rho_max, std::hypot(b.x - r.cx, b.y - r.cy));
+  // In double first: a body 1e20 m away made the cast undefined (and the bins too few).
+  if (!(rho_max / r.bin_width < 1e6) || !std::isfinite(r.floor_z))
+    return Status::InvalidArgument("more than 1e6 radial bins of " + ShortNumber(r.bin_width) +
+                                   " m out to " + ShortNumber(rho_max) +
+                                   " m (a body far from the heap, or a bin too narrow)");
   const size_t nbins = static_cast<size_t>(rho_max / r.bin_width) + 1;
-  if (nbins > 1000000) return Status::InvalidArgument("more than 1e6 radial bins: raise the bin width");
   std::vector<double> top(nbins, -INFINITY);
   for (const HeapBody& b : bodies) {
-    const size_t k = static_cast<size_t>(std::hypot(b.x - r.cx, b.y - r.cy) / r.bin_width);
+    const size_t k = std::min(
+        nbins - 1, static_cast<size_t>(std::hypot(b.x - r.cx, b.y - r.cy) / r.bin_width));
     top[k] = std::max(top[k], b.z + b.radius - r.floor_z);
   }
   r.apex_height = top[0];

@@ -18,8 +18,8 @@
 namespace dem::scene {
 namespace {
 
-constexpr size_t kMaxLine = 4096;
-constexpr size_t kMaxScales = 10000;  // distinct values of the scale column  // bytes; a row of 17 numbers at 17 digits is under 450
+constexpr size_t kMaxLine = 4096;     // bytes; a row of 18 numbers at 17 digits is under 450
+constexpr size_t kMaxScales = 10000;  // distinct values of the scale column
 
 enum Column {
   kTemplate, kX, kY, kZ, kQw, kQx, kQy, kQz, kVx, kVy, kVz, kWx, kWy, kWz, kScale, kGroup, kMass,
@@ -213,7 +213,8 @@ Result<std::vector<BodyInit>> ImportBodies(const Scene& scene, const InsertionBl
     }
     double scale = 1.0;
     if (col[kScale] >= 0) {
-      if (!(v[kScale] > 0)) return at("scale: must be > 0, got " + ShortNumber(v[kScale]));
+      if (!(v[kScale] >= 1e-3 && v[kScale] <= 1e3))
+        return at("scale: must be in [0.001, 1000], got " + ShortNumber(v[kScale]));
       scale = v[kScale];
       scales.insert(scale);
       if (scales.size() > kMaxScales)

@@ -66,6 +66,12 @@ bool Fits(const FactoryRegion& g, double r) {
   return false;
 }
 
+// Insertion times k = 0 .. count - 1 lie before the factory's end.
+long InsertionTimes(const Factory& f) {
+  const double n = std::ceil((f.end - f.start) / f.interval - 1e-9);
+  return n > 1e15 ? static_cast<long>(1e15) : static_cast<long>(std::max(1.0, n));
+}
+
 uint64_t Mix(uint64_t seed, uint64_t k, uint64_t salt) {
   uint64_t x = seed ^ ((k + 1) * 0x9E3779B97F4A7C15ull) ^ (salt * 0xBF58476D1CE4E5B9ull);
   x ^= x >> 31;
@@ -81,6 +87,12 @@ Result<std::unique_ptr<Factories>> Factories::Make(const Scene& scene, Simulatio
   for (size_t i = 0; i < scene.factories.size(); ++i) {
     const Factory& f = scene.factories[i];
     const std::string where = scene.source + ": factories[" + std::to_string(i) + "] (" + f.name + ")";
+    // Insertion times up to the run's cap: each looks at every body near the region.
+    const double run_end = std::isfinite(scene.run.time) ? scene.run.time : scene.run.max_time;
+    const double times = (std::min(f.end, run_end) - f.start) / f.interval;
+    if (times > 1e6)
+      return Status::InvalidArgument(where + ": " + ShortNumber(times) +
+                                     " insertion times by the run's end; at most 1e6 (raise interval)");
     State st;
     st.spec = &f;
     st.report.name = f.name;
@@ -95,6 +107,15 @@ Result<std::unique_ptr<Factories>> Factories::Make(const Scene& scene, Simulatio
       comp.unit_diameter = std::cbrt(6.0 * pc.props.volume / kPi);
       const double bounding = pc.bounding_radius;
       const SizeDistribution& size = scene.templates[comp.scene_template].size;
+      if (size.enabled()) {
+        constexpr long kDraws = 100000;
+        Result<std::vector<SizeClass>> mean =
+            DrawSizes(size, comp.unit_mass, comp.unit_diameter, kDraws, 0, 0x5EEDull, 1e8);
+        if (!mean.ok()) return mean.status().WithPrefix(where);
+        for (const SizeClass& sc : *mean)
+          comp.mean_mass += sc.count * comp.unit_mass * sc.scale * sc.scale * sc.scale;
+        comp.mean_mass /= kDraws;
+      }
       for (double scale : AllClassScales(size, comp.unit_diameter)) {
         if (!Fits(f.region, scale * bounding + f.min_gap))
           return Status::InvalidArgument(
@@ -119,12 +140,15 @@ Status Factories::Update(double t, Simulation& sim, FILE* progress) {
   const double eps = 1e-9 * sim.time_step();
   for (State& f : f_) {
     const Factory& spec = *f.spec;
-    while (true) {
-      const double tk = spec.start + static_cast<double>(f.next) * spec.interval;
-      if (!(tk < spec.end) || tk > t + eps) break;
-      DEM_RETURN_IF_ERROR(Insert(f, f.next, t, sim, progress));
-      ++f.next;
-    }
+    if (t + eps < spec.start) continue;
+    // Every insertion time reached within this step is one insertion: the cumulative target
+    // of the last of them covers the others (an interval below the step cost one call each).
+    const double reached = std::floor((t + eps - spec.start) / spec.interval);
+    const long last = static_cast<long>(std::min(reached, static_cast<double>(InsertionTimes(spec) - 1)));
+    if (last < f.next) continue;
+    f.report.insertions += last - f.next;  // Insert counts the last
+    DEM_RETURN_IF_ERROR(Insert(f, last, t, sim, progress));
+    f.next = last + 1;
   }
   return Status::Ok();
 }
@@ -152,8 +176,13 @@ Status Factories::Insert(State& f, long k, double t, Simulation& sim, FILE* prog
     } else {
       const double target = comp.mass_fraction * spec.mass_rate * h;
       f.report.asked_mass = spec.mass_rate * h;
-      mass = target - comp.inserted_mass;
-      if (!(mass > 0)) continue;
+      if (size.enabled()) {
+        count = std::llround(target / comp.mean_mass) - comp.inserted;
+        if (count <= 0) continue;
+      } else {
+        mass = target - comp.inserted_mass;
+        if (!(mass > 0)) continue;
+      }
     }
     std::vector<SizeClass> classes;
     if (size.enabled()) {
@@ -188,6 +217,7 @@ Status Factories::Insert(State& f, long k, double t, Simulation& sim, FILE* prog
   req.min_gap = spec.min_gap;
   req.max_attempts = spec.max_attempts;
   req.random_orientation = spec.random_orientation;
+  req.pass_over = true;
 
   // The walls where they stand now, and every body near the region as an obstacle.
   std::vector<WallPrimitive> prims;
@@ -222,7 +252,7 @@ Status Factories::Insert(State& f, long k, double t, Simulation& sim, FILE* prog
   for (const auto& [x, r] : near) placer.AddObstacle(x, r);
   std::vector<BodyInit> placed;
   PlacementReport report;
-  const Status full = placer.Place(req, &placed, &report);  // on "could not fit": what fitted
+  DEM_RETURN_IF_ERROR(placer.Place(req, &placed, &report));
 
   // Tally by (template, group): the component each body came from.
   std::map<std::pair<int, int>, int> comp_of;
@@ -248,8 +278,13 @@ Status Factories::Insert(State& f, long k, double t, Simulation& sim, FILE* prog
                    req.name.c_str(), placed.size(), due_bodies, t, f.report.short_insertions);
     }
   }
-  (void)full;
   return Status::Ok();
+}
+
+bool Factories::active() const {
+  for (const State& f : f_)
+    if (f.next < InsertionTimes(*f.spec)) return true;
+  return false;
 }
 
 std::vector<FactoryReport> Factories::reports() const {
@@ -289,6 +324,12 @@ Status Factories::Decode(std::string_view bytes) {
     for (int64_t& x : v) r.Get(x);
     r.Get(f.report.mass);
     r.Get(f.report.asked_mass);
+    if (next < 0 || next > InsertionTimes(*f.spec)) return bad;
+    for (int64_t x : v)
+      if (x < 0) return bad;
+    if (!(f.report.mass >= 0) || !(f.report.asked_mass >= 0) || !std::isfinite(f.report.mass) ||
+        !std::isfinite(f.report.asked_mass))
+      return bad;
     f.next = static_cast<long>(next);
     f.report.insertions = static_cast<long>(v[0]);
     f.report.short_insertions = static_cast<long>(v[1]);
@@ -301,6 +342,7 @@ Status Factories::Decode(std::string_view bytes) {
       int64_t inserted = 0;
       r.Get(inserted);
       r.Get(c.inserted_mass);
+      if (inserted < 0 || !(c.inserted_mass >= 0) || !std::isfinite(c.inserted_mass)) return bad;
       c.inserted = static_cast<long>(inserted);
     }
   }

@@ -36,6 +36,9 @@ class Factories {
   static Result<std::unique_ptr<Factories>> Make(const Scene& scene, Simulation* sim);
 
   bool empty() const { return f_.empty(); }
+  // Some factory has insertion times still to come (one without an end always has): the run
+  // does not stop at rest meanwhile.
+  bool active() const;
   // After a run-stage step ending at run time `t` (s): the insertions due by then. Messages
   // about a region too full go to `progress` (if not null).
   Status Update(double t, Simulation& sim, FILE* progress);
@@ -52,6 +55,10 @@ class Factories {
     int group = 0;
     double mass_fraction = 1;
     double unit_mass = 0, unit_diameter = 0;  // the unscaled template's
+    // With a size distribution, the mean body mass (kg): a mass rate becomes a body rate, so
+    // that each insertion's few bodies are drawn by number and the sizes keep the law (by
+    // mass, each small batch dropped the body that overshot: the large ones, nearly always).
+    double mean_mass = 0;
     std::map<double, int> class_template;     // scale -> engine template (1 -> the scene's)
     long inserted = 0;
     double inserted_mass = 0;

@@ -118,6 +118,8 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
     long n = req.count;
     if (req.shapes[s].count >= 0) {
       n = req.shapes[s].count;
+      if (static_cast<double>(order.size()) + static_cast<double>(n) > 1e8)
+        return Status::InvalidArgument(req.name + ": more than 1e8 bodies in one placement");
       if (req.count == 0) report->target_mass = req.mass;
     } else if (req.count == 0) {
       const double m = req.shapes[s].clump->props.mass;
@@ -224,6 +226,10 @@ Status BodyPlacer::Place(const PlacementRequest& req, std::vector<BodyInit>* out
       if (req.velocity_spread > 0)
         for (int i = 0; i < 3; ++i) body.velocity[i] += req.velocity_spread * (2 * Uniform(rng) - 1);
       placed = true;
+    }
+    if (!placed && req.pass_over) {
+      if (++report->passed_over >= PlacementRequest::kMaxPassedOver) break;
+      continue;
     }
     if (!placed && req.lattice) {
       return Status::InvalidArgument(

@@ -60,6 +60,11 @@ struct PlacementRequest {
   std::function<bool(const Eigen::Vector3d& local, double r)> inside;
   // Each velocity component gets a uniform random addition in [-spread, spread] (m/s).
   double velocity_spread = 0;
+  // A body that cannot be placed is passed over and the next (smaller) one tried, instead of
+  // the request failing; after kMaxPassedOver such bodies the placement ends, Ok (a factory's
+  // region too full). The report counts them.
+  bool pass_over = false;
+  static constexpr long kMaxPassedOver = 10;
   // Polled every 256 bodies; true stops the placement with Status::Cancelled (a worker told
   // to stop while it places millions of bodies must not keep on for a minute).
   std::function<bool()> cancelled;
@@ -67,6 +72,7 @@ struct PlacementRequest {
 
 struct PlacementReport {
   long bodies = 0;
+  long passed_over = 0;    // bodies that did not fit (PlacementRequest::pass_over)
   double mass = 0;         // kg placed
   double target_mass = 0;  // kg requested (mass blocks), else 0
 };

@@ -477,7 +477,6 @@ Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
     sim.Step();
     const double t = sim.time() - at->t0;
     if (out.tracks_wall_loads()) out.AddWallLoads(t, dt, sim.wall_loads());
-    if (!factories.empty()) DEM_RETURN_IF_ERROR(factories.Update(t, sim, options.progress));
     if (row && t >= at->next_row - eps) {
       const StepStats st = sim.Stats();
       if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
@@ -498,8 +497,10 @@ Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
       const bool at_rest = rest.Update(t, ke, &bad);
       if (bad) return Unstable(t);
-      if (at_rest && t >= rest_after) reason = StopReason::kAtRest;
+      if (at_rest && t >= rest_after && !factories.active()) reason = StopReason::kAtRest;
     }
+    // Last of the step's outputs: a body of a new group resets the step's contact statistics.
+    if (!factories.empty()) DEM_RETURN_IF_ERROR(factories.Update(t, sim, options.progress));
     meter.Maybe(Phase::kRunning, t, cap, run.at_rest, sim);
     if (reason) break;
     if (points.Due()) DEM_RETURN_IF_ERROR(point());

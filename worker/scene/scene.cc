@@ -161,6 +161,10 @@ Status ParseSize(const JsonNode& node, SizeDistribution* d) {
     if (!(d->max >= d->min))
       return r.Get("max")->Error("must be >= min (" + FormatNumber(d->min) + "), got " +
                                  FormatNumber(d->max));
+    // Each 0.5 % class is a template of its own: a range of 1000 is about 1400 of them.
+    if (d->max > 1000 * d->min)
+      return r.Get("max")->Error("must be at most 1000 times min (" + FormatNumber(d->min) +
+                                 "), got " + FormatNumber(d->max));
     if (k == "uniform") {
       d->kind = SizeDistribution::Kind::kUniform;
       return Status::Ok();
@@ -208,6 +212,9 @@ Status ParseSize(const JsonNode& node, SizeDistribution* d) {
                          FormatNumber(d->passing.back()));
     d->passing.push_back(p);
   }
+  if (d->diameters.back() > 1000 * d->diameters.front())
+    return ds.back().Error("must be at most 1000 times the first diameter (" +
+                           FormatNumber(d->diameters.front()) + " m)");
   if (d->passing.front() != 0) return ps.front().Error("the first sieve must pass 0");
   if (d->passing.back() != 1) return ps.back().Error("the last sieve must pass 1");
   return Status::Ok();

@@ -125,19 +125,17 @@ Status CheckSceneSize(const Scene& scene, const Simulation& sim,
                       const std::vector<int>& template_ids,
                       const std::vector<std::vector<BodyInit>>& imported) {
   double spheres = 0, t_min = std::numeric_limits<double>::infinity();
-  std::vector<bool> used(template_ids.size(), false);
+  // Imported bodies: each engine template they use (scaled ones included) and its material.
+  std::set<std::pair<int, int>> used;
   for (const std::vector<BodyInit>& block : imported) {
     for (const BodyInit& body : block) {
       spheres += static_cast<double>(sim.prepared_template(body.template_id).radii.size());
-      for (size_t ti = 0; ti < template_ids.size(); ++ti)
-        if (template_ids[ti] == body.template_id) used[ti] = true;
+      used.insert({body.template_id, body.material});
     }
   }
-  for (size_t ti = 0; ti < template_ids.size(); ++ti) {
-    if (!used[ti]) continue;
-    const int mi = scene.FindMaterial(scene.templates[ti].material);
-    const Material& m = scene.materials[mi >= 0 ? mi : 0];
-    for (double r : sim.prepared_template(template_ids[ti]).radii)
+  for (const std::pair<int, int>& key : used) {
+    const Material& m = scene.materials[key.second >= 0 ? key.second : 0];
+    for (double r : sim.prepared_template(key.first).radii)
       t_min = std::min(t_min, RayleighTime(r, m.density, m.shear_modulus, m.poisson_ratio));
   }
   for (const InsertionBlock& b : scene.insertion) {

@@ -326,7 +326,7 @@ Status ParseFactory(const JsonNode& node, const Scene& scene, int index, Factory
       r.Number("velocity_spread", NumberRange::NonNegative("m/s"), &f->velocity_spread));
   DEM_RETURN_IF_ERROR(r.Number("min_gap", NumberRange::NonNegative("m"), &f->min_gap));
   if (std::optional<JsonNode> n = r.Get("max_attempts")) {
-    DEM_SCENE_ASSIGN(f->max_attempts, n->Integer(1, 100000000));
+    DEM_SCENE_ASSIGN(f->max_attempts, n->Integer(1, 1000000));
   }
   return r.Bool("random_orientation", &f->random_orientation);
 }
