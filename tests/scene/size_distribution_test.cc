@@ -224,6 +224,19 @@ TEST(SizeDistributionTest, BadDistributionsAreNamed) {
       {"\"seed\": 4", "\"seed\": 4, \"packing\": \"lattice\"",
        "insertion[0].packing: template \"ball\" has a size distribution"},
   };
+  // 1,000 spheres in 1,386 classes (a range of 1000) are 1.4e6 sphere records: refused.
+  std::string spheres;
+  for (int k = 0; k < 1000; ++k)
+    spheres += std::string(k ? ", " : "") + "{\"center\": [" + std::to_string(0.001 * k) + ", 0, 0], \"radius\": 0.002}";
+  Result<Scene> big = ParseScene(
+      Patch(Patch(kScene, "\"sphere\": {\"radius\": 0.0015}", "\"spheres\": [" + spheres + "]"), size,
+            "{\"distribution\": \"uniform\", \"min\": 0.01, \"max\": 10}"),
+      "scene.json", "");
+  ASSERT_FALSE(big.ok());
+  EXPECT_NE(big.status().message().find("templates[0].size: 1386 size classes of 1000 spheres each are "
+                                        "1.386e+06 sphere records; at most 1e6"),
+            std::string::npos)
+      << big.status().message();
   for (const Case& c : cases) {
     Result<Scene> s = ParseScene(Patch(kScene, c.from, c.to), "scene.json", "");
     ASSERT_FALSE(s.ok()) << c.expect;

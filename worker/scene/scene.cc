@@ -220,7 +220,26 @@ Status ParseSize(const JsonNode& node, SizeDistribution* d) {
   return Status::Ok();
 }
 
+Status ParseTemplateShape(const JsonNode& node, const Scene& scene, TemplateSpec* t);
+
+// A template, then what its size classes would hold: each class is a scaled copy of all its
+// spheres (a 10,000-sphere clump in 1,400 classes was about 1 GB of templates).
 Status ParseTemplate(const JsonNode& node, const Scene& scene, TemplateSpec* t) {
+  DEM_RETURN_IF_ERROR(ParseTemplateShape(node, scene, t));
+  if (!t->size.enabled()) return Status::Ok();
+  const double records = static_cast<double>(AllClassScales(t->size, 1.0).size()) *
+                         static_cast<double>(t->shape.spheres.size());
+  if (records > 1e6) {
+    const JsonNode size = node.Member(*node.value().Find("size"), "size");
+    return size.Error(ShortNumber(static_cast<double>(AllClassScales(t->size, 1.0).size())) +
+                      " size classes of " + std::to_string(t->shape.spheres.size()) +
+                      " spheres each are " + ShortNumber(records) +
+                      " sphere records; at most 1e6 (narrow the distribution or use fewer spheres)");
+  }
+  return Status::Ok();
+}
+
+Status ParseTemplateShape(const JsonNode& node, const Scene& scene, TemplateSpec* t) {
   DEM_SCENE_OPEN(r, node, {"name", "material", "sphere", "spheres", "size"});
   if (std::optional<JsonNode> n = r.Get("size")) DEM_RETURN_IF_ERROR(ParseSize(*n, &t->size));
   DEM_RETURN_IF_ERROR(r.RequiredString("name", &t->shape.name));
