@@ -263,4 +263,8 @@ PreparedClump ScalePreparedClump(const PreparedClump& base, double scale) {
   return p;
 }
 
+double EquivalentDiameter(const PreparedClump& pc) {
+  return std::cbrt(6.0 * pc.props.volume / 3.14159265358979323846);
+}
+
 }  // namespace dem

@@ -63,6 +63,9 @@ struct PreparedClump {
 // scale^3, the inertia times scale^5, the axes kept. Exact scaling of the union's integrals.
 PreparedClump ScalePreparedClump(const PreparedClump& base, double scale);
 
+// The diameter of the sphere of the template's volume, (6 V / pi)^(1/3), m.
+double EquivalentDiameter(const PreparedClump& pc);
+
 Result<PreparedClump> PrepareClump(const ClumpTemplate& t, double density,
                                    double tolerance = 1e-6);
 

@@ -11,8 +11,6 @@
 namespace dem::scene {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-
 // The region as the placer takes it: a box in a frame, with a filter for round ones. `reach`:
 // the largest bounding radius plus the gap, the half thickness of a face.
 void SetRegion(const FactoryRegion& g, double reach, PlacementRequest* req) {
@@ -104,7 +102,7 @@ Result<std::unique_ptr<Factories>> Factories::Make(const Scene& scene, Simulatio
       comp.mass_fraction = c.mass_fraction;
       const PreparedClump& pc = sim->prepared_template(comp.scene_template);
       comp.unit_mass = pc.props.mass;
-      comp.unit_diameter = std::cbrt(6.0 * pc.props.volume / kPi);
+      comp.unit_diameter = EquivalentDiameter(pc);
       const double bounding = pc.bounding_radius;
       const SizeDistribution& size = scene.templates[comp.scene_template].size;
       if (size.enabled()) {

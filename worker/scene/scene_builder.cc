@@ -112,10 +112,6 @@ class TemplateTable {
   std::map<std::pair<int, double>, int> scaled_;
 };
 
-// The volume-equivalent diameter of a prepared template, m.
-double EquivalentDiameter(const PreparedClump& pc) {
-  return std::cbrt(6.0 * pc.props.volume / 3.14159265358979323846);
-}
 
 // What the scene implies, refused before a body is placed: the spheres its insertion blocks
 // ask for (a block's count, or its mass over each template's) and the sphere-steps of its
