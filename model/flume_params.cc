@@ -44,6 +44,8 @@ constexpr Field kFields[] = {
     {"fill_speed_m_s", &FlumeParams::fill_speed_m_s},
     {"barrier_distance_m", &FlumeParams::barrier_distance_m},
     {"barrier_height_m", &FlumeParams::barrier_height_m},
+    {"settle_damping", &FlumeParams::settle_damping},
+    {"settle_damping_onset", &FlumeParams::settle_damping_onset},
 };
 
 std::string Num(double v) {
@@ -145,6 +147,8 @@ Status FlumeParams::Validate() const {
       {"fill_lattice", fill_lattice, 0, 1, false, false},
       {"fill_speed_m_s", fill_speed_m_s, 0, 10, false, false},
       {"settle_max_time_s", settle_max_time_s, 0, 1e4, true, false},
+      {"settle_damping", settle_damping, 0, 1, false, true},
+      {"settle_damping_onset", settle_damping_onset, 1, 1e12, false, false},
       {"rest_speed_m_s", rest_speed_m_s, 0, 100, true, false},
       {"rest_sustain_s", rest_sustain_s, 0, 1e4, false, false},
       {"min_run_time_s", min_run_time_s, 0, 1e5, false, false},

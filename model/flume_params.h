@@ -57,6 +57,13 @@ struct FlumeParams {
   // m/s: the fill is inserted moving down the chute at this speed (0: at rest), so that a
   // fill inserted near the gate still meets it as one that slid down a longer channel would.
   double fill_speed_m_s = 0;
+  // Local non-viscous damping of the bodies' loads while the fill settles, in [0, 1) (0: none):
+  // settles in fewer steps; off from the gate's opening on (docs/flume.md). It starts once
+  // the kinetic energy per body has fallen to settle_damping_onset times the rest threshold
+  // (1/2 m rest_speed^2), so the fill falls and slides undamped and only its last jostling is
+  // damped.
+  double settle_damping = 0;
+  double settle_damping_onset = 100;
   double settle_max_time_s = 3.0;       // settling ends at rest or here
   double rest_speed_m_s = 0.01;         // at rest: RMS body speed below this ...
   double rest_sustain_s = 0.1;          // ... for this long

@@ -170,6 +170,8 @@ class Engine {
   // loop, so the figures do not depend on the thread count), and the sums.
   bool track_wall_loads = false;
   std::vector<Vec3> wall_load_point;
+  // Local non-viscous damping (Simulation::SetLocalDamping): 0 = none (not in checkpoints).
+  double local_damping = 0;
   std::vector<WallLoad> wall_pair_load, wall_loads;
 
   // Neighbour lists and what they were built from.

@@ -15,6 +15,20 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double Seconds(Clock::duration d) { return std::chrono::duration<double>(d).count(); }
 
+// Local non-viscous damping (Cundall; PFC's and Yade's NewtonIntegrator `damping`): each
+// component of the load loses alpha times the magnitude of the body's net load on it (here
+// with its weight `extra`), against the body's velocity on that axis. It removes energy where
+// a body accelerates or oscillates and leaves steady motion (net load zero) alone. The load
+// returned excludes `extra` again.
+inline double DampedAxis(double f, double extra, double v, double alpha) {
+  const double sign = v > 0 ? 1.0 : (v < 0 ? -1.0 : 0.0);
+  return f - alpha * std::abs(f + extra) * sign;
+}
+inline Vec3 Damped(Vec3 f, Vec3 extra, Vec3 v, double alpha) {
+  return {DampedAxis(f.x, extra.x, v.x, alpha), DampedAxis(f.y, extra.y, v.y, alpha),
+          DampedAxis(f.z, extra.z, v.z, alpha)};
+}
+
 }  // namespace
 
 void Engine::Step() {
@@ -182,6 +196,8 @@ void Engine::ComputeForces() {
   // while the lines are in cache (KickDrift clears only free spheres' loads, so no pass over
   // every sphere's load remains).
   const long nc = static_cast<long>(c.size());
+  const double alpha = local_damping;
+  const Vec3 grav{opt.gravity.x(), opt.gravity.y(), opt.gravity.z()};
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (long k = 0; k < nc; ++k) {
     Vec3 f{}, t{};
@@ -191,8 +207,21 @@ void Engine::ComputeForces() {
       t += s.load[i].t + Cross(s.offset[i], s.load[i].f);
       s.load[i] = SphereLoad{};
     }
+    if (alpha > 0) {
+      f = Damped(f, c.mass[k] * grav, c.v[k], alpha);
+      t = Damped(t, Vec3{}, c.w[k], alpha);
+    }
     c.f[k] = f;
     c.t[k] = t;
+  }
+  if (alpha > 0) {
+    const long n = static_cast<long>(s.size());
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (long i = 0; i < n; ++i) {
+      if (s.clump[i] >= 0) continue;
+      s.load[i].f = Damped(s.load[i].f, s.mass[i] * grav, s.k[i].v, alpha);
+      s.load[i].t = Damped(s.load[i].t, Vec3{}, s.k[i].w, alpha);
+    }
   }
 }
 

@@ -193,6 +193,16 @@ Status Simulation::TrackWallLoads(const std::vector<Vec3>& points) {
 
 const std::vector<WallLoad>& Simulation::wall_loads() const { return engine_->wall_loads; }
 
+Status Simulation::SetLocalDamping(double alpha) {
+  if (!(alpha >= 0 && alpha < 1))
+    return Status::InvalidArgument("local damping " + std::to_string(alpha) +
+                                   " is out of range [0, 1)");
+  engine_->local_damping = alpha;
+  return Status::Ok();
+}
+
+double Simulation::local_damping() const { return engine_->local_damping; }
+
 Status Simulation::Initialize() { return engine_->Initialize(); }
 void Simulation::Step() { engine_->Step(); }
 void Simulation::Run(long steps) {

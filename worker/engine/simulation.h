@@ -151,6 +151,14 @@ class Simulation {
   // The loads at the last step, one per wall (zero for a removed wall); empty unless tracked.
   const std::vector<WallLoad>& wall_loads() const;
 
+  // From the next step on, local non-viscous damping of every body's force and torque by
+  // `alpha` in [0, 1) (Cundall's; 0 = none, the default): each component loses alpha times
+  // the net load's magnitude on it (weight included), against the velocity on that axis. A
+  // numerical aid to reach rest sooner (e.g. a settling stage), not a physical law: switch it
+  // off before the part of a run that is measured. Not kept in checkpoints.
+  Status SetLocalDamping(double alpha);
+  double local_damping() const;
+
   Status Initialize();
 
   // --- running ---

@@ -253,6 +253,8 @@ Result<FlumeScene> BuildFlumeScene(const CaseSpec& c, const FlumeParams& p) {
   sc.settle.sustain = p.rest_sustain_s;
   sc.settle.min_time = std::min(0.2, p.settle_max_time_s);
   sc.settle.max_time = p.settle_max_time_s;
+  sc.settle.damping = p.settle_damping;
+  sc.settle.damping_below = p.settle_damping_onset * ke_rest;
   sc.run.at_rest = true;
   sc.run.kinetic_energy_per_body = ke_rest;
   sc.run.sustain = p.rest_sustain_s;

@@ -121,6 +121,7 @@ struct ResumeState {
   int64_t step = 0;
   int32_t stage = 0;  // 0: settling, 1: running
   double settle_rest_since = -1;
+  bool settle_damping_on = false;  // the settle stage's damping has started
   std::string settle_reason;
   int64_t settle_steps = 0;
   double settle_time = 0;
@@ -132,8 +133,9 @@ struct ResumeState {
   std::string factories;   // Factories::Encode's
 };
 
-// 2: the walls' load tallies joined the output position; 3: the factories' state.
-constexpr char kResumeMagic[] = "demsvc-resume-3\n";
+// 2: the walls' load tallies joined the output position; 3: the factories' state; 4: whether
+// the settle stage's damping has started.
+constexpr char kResumeMagic[] = "demsvc-resume-4\n";
 
 void PutVec3(ByteWriter& b, Vec3 v) {
   b.Put(v.x);
@@ -154,6 +156,7 @@ std::string Encode(const ResumeState& st) {
   b.Put(st.step);
   b.Put(st.stage);
   b.Put(st.settle_rest_since);
+  b.Put(static_cast<int32_t>(st.settle_damping_on));
   b.PutString(st.settle_reason);
   b.Put(st.settle_steps);
   b.Put(st.settle_time);
@@ -194,6 +197,9 @@ Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
   r.Get(st.step);
   r.Get(st.stage);
   r.Get(st.settle_rest_since);
+  int32_t damping_on = 0;
+  r.Get(damping_on);
+  st.settle_damping_on = damping_on == 1;
   r.GetString(st.settle_reason);
   r.Get(st.settle_steps);
   r.Get(st.settle_time);
@@ -234,6 +240,7 @@ Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
   r.GetString(st.checkpoint);
   r.GetString(st.factories);
   if (!r.ok() || !r.at_end() || nl != st.out.loads.size() || (st.stage != 0 && st.stage != 1) ||
+      (damping_on != 0 && damping_on != 1) ||
       st.checkpoint.find('/') != std::string::npos)
     return Status::InvalidArgument(path + ": resume point is truncated or corrupt");
   return st;
@@ -307,12 +314,24 @@ Result<std::optional<ResumeState>> LoadResumeState(const std::string& dir) {
 }
 
 // Runs the settle stage to rest, its time cap or an interruption. `point(rest)` is called
-// after every step (it makes a resume point when one is due).
+// after every step (it makes a resume point when one is due). `*damping_on`: whether the
+// stage's damping has started (carried by resume points); the engine's damping is off again
+// when this returns.
 Result<SettleReason> Settle(const Scene& scene, Simulation& sim, ProgressMeter& meter,
-                           const RunnerOptions& options, RestDetector& rest,
+                           const RunnerOptions& options, RestDetector& rest, bool* damping_on,
                            const std::function<Status(const RestDetector&)>& point) {
   const SettleStage& s = scene.settle;
   const double dt = sim.time_step();
+  struct DampingOff {
+    Simulation& sim;
+    ~DampingOff() { (void)sim.SetLocalDamping(0); }
+  } off{sim};
+  if (s.damping > 0 && std::isinf(s.damping_below) && !*damping_on) {
+    *damping_on = true;
+    if (options.progress != nullptr)
+      std::fprintf(options.progress, "[settle] damping %g from the start\n", s.damping);
+  }
+  DEM_RETURN_IF_ERROR(sim.SetLocalDamping(*damping_on ? s.damping : 0));
   while (sim.time() < s.max_time - 0.5 * dt) {
     sim.Step();
     if (sim.step() % kEnergyCheckEvery == 0) {
@@ -320,6 +339,13 @@ Result<SettleReason> Settle(const Scene& scene, Simulation& sim, ProgressMeter& 
       const double ke = sim.Stats().kinetic_energy / std::max(1, sim.num_bodies());
       const bool at_rest = rest.Update(sim.time(), ke, &bad);
       if (bad) return Unstable(sim.time());
+      if (!*damping_on && s.damping > 0 && ke <= s.damping_below && sim.time() >= s.min_time) {
+        *damping_on = true;
+        DEM_RETURN_IF_ERROR(sim.SetLocalDamping(s.damping));
+        if (options.progress != nullptr)
+          std::fprintf(options.progress, "[settle] damping %g from t=%.4f s (KE %.3g J/body)\n",
+                       s.damping, sim.time(), ke);
+      }
       if (at_rest && sim.time() >= s.min_time) return SettleReason::kSettled;
     }
     meter.Maybe(Phase::kSettling, sim.time(), s.max_time, true, sim);
@@ -568,11 +594,13 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   if (scene.settle.enabled && (!resumed || rs.stage == 0)) {
     RestDetector rest(scene.settle.kinetic_energy_per_body, scene.settle.sustain);
     if (resumed) rest.set_since(rs.settle_rest_since);
-    Result<SettleReason> reason =
-        Settle(scene, sim, meter, options, rest, [&](const RestDetector& r) -> Status {
+    bool damping_on = resumed && rs.settle_damping_on;
+    Result<SettleReason> reason = Settle(
+        scene, sim, meter, options, rest, &damping_on, [&](const RestDetector& r) -> Status {
           if (!points.Due()) return Status::Ok();
           rs.stage = 0;
           rs.settle_rest_since = r.since();
+          rs.settle_damping_on = damping_on;
           return save_point();
         });
     if (!reason.ok()) return reason.status();
@@ -580,6 +608,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
       if (points.enabled()) {
         rs.stage = 0;
         rs.settle_rest_since = rest.since();
+        rs.settle_damping_on = damping_on;
         DEM_RETURN_IF_ERROR(save_point());
       }
       summary.settle_reason = SettleReason::kInterrupted;

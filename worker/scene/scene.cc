@@ -272,8 +272,14 @@ Status ParseTemplateShape(const JsonNode& node, const Scene& scene, TemplateSpec
 }
 
 Status ParseSettle(const JsonNode& node, SettleStage* s) {
-  DEM_SCENE_OPEN(r, node, {"kinetic_energy_per_body", "sustain", "min_time", "max_time"});
+  DEM_SCENE_OPEN(r, node,
+                 {"kinetic_energy_per_body", "sustain", "min_time", "max_time", "damping",
+                  "damping_below"});
   s->enabled = true;
+  DEM_RETURN_IF_ERROR(
+      r.Number("damping", NumberRange::Interval(0, true, 1, false), &s->damping));
+  DEM_RETURN_IF_ERROR(
+      r.Number("damping_below", NumberRange::Positive("J"), &s->damping_below));
   DEM_RETURN_IF_ERROR(r.RequiredNumber("kinetic_energy_per_body", NumberRange::Positive("J"),
                                        &s->kinetic_energy_per_body));
   DEM_RETURN_IF_ERROR(r.Number("sustain", NumberRange::NonNegative("s"), &s->sustain));

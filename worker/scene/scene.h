@@ -128,6 +128,13 @@ struct SettleStage {
   double sustain = 0.01;               // s
   double min_time = 0.1;               // s, never stop earlier
   double max_time = 10.0;              // s, stop here even if not settled
+  // Local non-viscous damping during this stage only, in [0, 1) (0 = none; Simulation::
+  // SetLocalDamping): a numerical aid to reach rest in fewer steps, off again for the run. It
+  // acts from the first energy check at or after `min_time` at which the kinetic energy per
+  // body is at most `damping_below` (J; infinite = from the start) to the stage's end, so that
+  // a fill can first fall and slide undamped and only its last jostling is damped.
+  double damping = 0;
+  double damping_below = std::numeric_limits<double>::infinity();
 };
 
 struct RunStage {
