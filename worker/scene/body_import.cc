@@ -283,7 +283,7 @@ Result<std::vector<BodyInit>> ReadBodiesFile(const Scene& scene, const std::stri
   };
   InsertionBlock b;
   b.file = path;
-  return ImportBodies(scene, b, path, template_of, *sim);
+  return ImportBodies(scene, b, "repose", template_of, *sim);
 }
 
 }  // namespace dem::scene
