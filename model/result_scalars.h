@@ -13,7 +13,7 @@ namespace dem {
 
 struct ResultScalar {
   const char* name;        // the key in result.json, DepositResult.scalars and the CSV header
-  const char* unit;        // SI: "m", "m^2", "deg", "kg", "s"; "1" for a count
+  const char* unit;        // SI: "m", "m^2", "deg", "kg", "s", "N", "N s"; "1" for a count
   const char* label;       // a few words for tables
   const char* definition;  // what is measured (docs/flume.md gives the full rule)
   bool summary;            // shown in demctl's text table of one case

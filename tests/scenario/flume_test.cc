@@ -490,6 +490,18 @@ TEST(FlumeCaseTest, ABarrierHoldsTheDepositAndReportsItsLoads) {
   EXPECT_GT(impulse_y, 0);
   EXPECT_GT(peak, impulse_y / run_time);
   EXPECT_LT(number_after("angular_impulse_N_m_s", 0), 0);
+  // The result's scalars carry the same figures (summary.json's to its printed digits);
+  // without a barrier they are empty (NaN).
+  EXPECT_NEAR(held->scalars.at("barrier_peak_force_N"), peak, 1e-9 * peak);
+  EXPECT_NEAR(held->scalars.at("barrier_peak_force_time_s"), number_after("peak_force_time_s", 0),
+              1e-9);
+  const double ix = number_after("impulse_N_s", 0), iz = number_after("impulse_N_s", 2);
+  EXPECT_NEAR(held->scalars.at("barrier_impulse_N_s"),
+              std::sqrt(ix * ix + impulse_y * impulse_y + iz * iz), 1e-9 * impulse_y);
+  EXPECT_GT(held->scalars.at("barrier_peak_force_time_s"), 0);
+  EXPECT_LT(held->scalars.at("barrier_peak_force_time_s"), run_time);
+  EXPECT_TRUE(std::isnan(open->scalars.at("barrier_peak_force_N")));
+  EXPECT_TRUE(std::isnan(open->scalars.at("barrier_impulse_N_s")));
   std::printf("  barrier at 0.25 m: peak %.1f N, impulse %.2f N s over %.2f s; runout %.3f m "
               "(open: %.3f m)\n",
               peak, impulse_y, run_time, held->scalars.at("runout_m"),

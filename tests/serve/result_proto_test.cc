@@ -60,7 +60,7 @@ TEST(ResultScalarsTest, TheWorkerFillsEveryScalarOfTheTableAndNoOther) {
 }
 
 TEST(ResultScalarsTest, EveryRowHasAUnitALabelAndADefinition) {
-  const std::set<std::string> units = {"m", "m^2", "deg", "kg", "s", "1"};
+  const std::set<std::string> units = {"m", "m^2", "deg", "kg", "s", "N", "N s", "1"};
   for (const ResultScalar& s : ResultScalars()) {
     EXPECT_TRUE(units.count(s.unit)) << s.name << ": " << s.unit;
     EXPECT_GT(std::string(s.label).size(), 3u) << s.name;

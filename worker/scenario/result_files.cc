@@ -124,6 +124,17 @@ std::map<std::string, double> CaseScalars(const CaseFiles& f) {
   m["mass_lost_fine_kg"] = lost[0];
   m["mass_lost_coarse_kg"] = lost[1];
   m["mass_lost_kg"] = lost[0] + lost[1];
+  // The barrier's loads (none without one: empty, as L_c when never reached).
+  m["barrier_peak_force_N"] = NAN;
+  m["barrier_peak_force_time_s"] = NAN;
+  m["barrier_impulse_N_s"] = NAN;
+  for (size_t w = 0; w < s.wall_names.size() && w < s.wall_loads.size(); ++w) {
+    if (s.wall_names[w] != "barrier") continue;
+    const scene::WallLoadTally& t = s.wall_loads[w];
+    m["barrier_peak_force_N"] = t.peak_force;
+    m["barrier_peak_force_time_s"] = t.peak_force_time;
+    m["barrier_impulse_N_s"] = Norm(t.total_impulse);
+  }
   m["run_time_s"] = s.simulated_time;
   m["settle_time_s"] = s.settle_time;
   m["wall_time_s"] = s.wall_time;

@@ -70,6 +70,9 @@ class RunOutput {
   Position position() const;
 
   int snapshots() const { return snapshots_; }
+  // The walls' names and their tallies (empty when no wall loads are reported).
+  const std::vector<std::string>& wall_names() const { return wall_names_; }
+  const std::vector<WallLoadTally>& wall_loads() const { return loads_; }
   double last_snapshot_time() const { return last_snapshot_time_; }
 
  private:

@@ -669,6 +669,10 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   if (o.checkpoint_interval > 0) DEM_RETURN_IF_ERROR(out.SaveCheckpoint(sim));
   EndOfRun(sim, points.wall_time(), *factories, &summary);
   summary.snapshots = out.snapshots();
+  if (out.tracks_wall_loads()) {
+    summary.wall_names = out.wall_names();
+    summary.wall_loads = out.wall_loads();
+  }
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
   if (*reason != StopReason::kInterrupted) points.RemoveAll();
   if (options.progress != nullptr) PrintDone(options.progress, sim, summary);

@@ -25,6 +25,7 @@
 #include "model/states.h"
 #include "model/status.h"
 #include "worker/scene/factory.h"
+#include "worker/scene/run_output.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
 
@@ -87,6 +88,9 @@ struct RunSummary {
   int bodies_at_end = 0;             // bodies left (sinks remove some)
   std::vector<SinkCount> removed;    // what the sinks removed, by sink and group
   std::vector<FactoryReport> factories;  // what each factory inserted
+  // Each wall's loads over the run stage (as summary.json's wall_loads), when reported.
+  std::vector<std::string> wall_names;
+  std::vector<WallLoadTally> wall_loads;
   long resumed_at_step = -1;  // the engine step this run carried on from, or -1
 };
 
