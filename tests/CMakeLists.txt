@@ -62,7 +62,8 @@ set(DEM_SERVICE_PY /usr/bin/python3)
 foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:DemdCrashTest
               service_test:ShutdownTest api_test:PythonClientTest api_test:BadRequestTest
               api_test:AuthTest api_test:TlsTest api_test:ConcurrencyTest
-              report_test:ReportTest hostile_test:HostileTest)
+              report_test:ReportTest hostile_test:HostileTest
+              python_client_test:PythonLibraryTest)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 file)
   list(GET parts 1 cls)
