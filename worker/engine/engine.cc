@@ -220,6 +220,22 @@ Status Engine::Initialize() {
     dt = opt.time_step;
   }
   skin = opt.skin > 0 ? opt.skin : 0.5 * r_min;
+  periodic = PeriodicBox{};
+  if (opt.periodic[0].on || opt.periodic[1].on || opt.periodic[2].on) {
+    double reach = 0;  // the largest bounding radius of any body that is or may be added
+    for (const PreparedClump& t : templates) reach = std::max(reach, t.bounding_radius);
+    const double need = 3 * (2 * reach + skin);
+    for (int a = 0; a < 3; ++a) {
+      const SimulationOptions::PeriodicAxis& p = opt.periodic[a];
+      if (!p.on) continue;
+      if (!(p.hi - p.lo >= need))
+        return Status::InvalidArgument(
+            std::string("periodic ") + "xyz"[a] + ": the period " + Sci(p.hi - p.lo) +
+            " m is shorter than 3 x (2 x the largest bounding radius " + Sci(reach) +
+            " m + skin " + Sci(skin) + " m) = " + Sci(need) + " m");
+      periodic.Set(a, p.lo, p.hi);
+    }
+  }
   // Automatic: one thread per 4000 spheres up to the OpenMP default (below that the parallel
   // regions cost more than they save).
   threads = opt.threads > 0
@@ -385,6 +401,11 @@ Vec3 ClumpOmega(const Eigen::Quaterniond& q, Vec3 inertia, Vec3 l) {
 }
 
 Snapshot Engine::TakeSnapshot() const {
+  // Periodic axes: each body inside the box by its centre of mass, its spheres with it.
+  std::vector<Vec3> shift(periodic.any() ? bodies.size() : 0);
+  for (size_t id = 0; id < shift.size(); ++id)
+    shift[id] = periodic.WrapShift(bodies[id].clump ? c.x[bodies[id].index]
+                                                    : s.p[bodies[id].index].x);
   Snapshot snap;
   snap.time = time;
   snap.step = step;
@@ -400,14 +421,14 @@ Snapshot Engine::TakeSnapshot() const {
       const int i = b.index;
       bs.group = s.k[i].group;
       bs.mass = s.mass[i];
-      bs.position = ToEigen(s.p[i].x);
+      bs.position = ToEigen(shift.empty() ? s.p[i].x : s.p[i].x + shift[id]);
       bs.velocity = ToEigen(SyncVelocity(i));
       bs.angular_velocity = ToEigen(SyncAngularVelocity(i));
     } else {
       const int k = b.index;
       bs.group = s.k[c.first_sphere[k]].group;
       bs.mass = c.mass[k];
-      bs.position = ToEigen(c.x[k]);
+      bs.position = ToEigen(shift.empty() ? c.x[k] : c.x[k] + shift[id]);
       bs.orientation = c.q[k];
       bs.velocity = ToEigen(SyncClumpVelocity(k));
       bs.angular_velocity =
@@ -420,7 +441,7 @@ Snapshot Engine::TakeSnapshot() const {
     SphereState ss;
     ss.body = body_id[s.body[i]];
     ss.radius = s.p[i].r;
-    ss.position = ToEigen(s.p[i].x);
+    ss.position = ToEigen(shift.empty() ? s.p[i].x : s.p[i].x + shift[s.body[i]]);
     snap.spheres.push_back(ss);
   }
   return snap;

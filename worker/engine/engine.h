@@ -13,6 +13,7 @@
 #include "worker/engine/material.h"
 #include "worker/engine/move_bounds.h"
 #include "worker/engine/neighbor_list.h"
+#include "worker/engine/periodic.h"
 #include "worker/engine/simulation.h"
 #include "worker/engine/snapshot.h"
 #include "worker/engine/wall.h"
@@ -172,6 +173,18 @@ class Engine {
   std::vector<Vec3> wall_load_point;
   // Local non-viscous damping (Simulation::SetLocalDamping): 0 = none (not in checkpoints).
   double local_damping = 0;
+  // Periodic boundaries (periodic.h), from opt.periodic at Initialize; the sphere list's
+  // build over the spheres and their ghosts (Rebuild), kept between builds.
+  PeriodicBox periodic;
+  NeighborList ghost_pairs, no_pairs;
+  std::vector<Vec3> ghost_x;
+  std::vector<double> ghost_r;
+  std::vector<int> ghost_clump, ghost_of;
+  // Puts every body whose centre of mass has left the periodic box back by whole periods.
+  void WrapBodies();
+  // The sphere list of a periodic system into `pairs` (from x_at_build and build_r), histories
+  // from spare_pairs.
+  void BuildPeriodicSphereList();
   std::vector<WallLoad> wall_pair_load, wall_loads;
 
   // Neighbour lists and what they were built from.

@@ -72,8 +72,13 @@ bool Engine::NeedsRebuild() const {
   // Sphere pairs: their displacements relative to each other, bounded globally or by blocks
   // (move_bounds.h; NaN bounds fail the comparisons). Walls: a sphere's own displacement and
   // the wall's.
-  const bool blocks_hold = moves.Largest() <= move_blocks.far_limit() && near_bound <= skin;
+  // (The blocks do not know that opposite faces of a periodic box are neighbours.)
+  const bool blocks_hold = !periodic.any() && moves.Largest() <= move_blocks.far_limit() &&
+                           near_bound <= skin;
   if (!(moves.PairBound() <= skin) && !blocks_hold) return true;
+  // A body that moves on alone (nothing near it moves against it) would never be put back
+  // into a periodic box: a build a quarter period on does.
+  if (periodic.any() && !(moves.Largest() <= 0.25 * periodic.shortest())) return true;
   if (prims.empty()) return false;
   double wall_move = 0.0;
   for (size_t w = 0; w < walls.size(); ++w)
@@ -82,6 +87,7 @@ bool Engine::NeedsRebuild() const {
 }
 
 void Engine::Rebuild() {
+  if (periodic.any()) WrapBodies();
   const int n = static_cast<int>(s.size());
   // The positions the lists are built from are the ones later moves are measured against.
   std::vector<Vec3>& x = x_at_build;
@@ -94,8 +100,12 @@ void Engine::Rebuild() {
   }
   AssignMoveBlocks();
   std::swap(spare_pairs, pairs);
-  BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs,
-                  &list_scratch);
+  if (periodic.any()) {
+    BuildPeriodicSphereList();
+  } else {
+    BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs,
+                    &list_scratch);
+  }
   std::swap(spare_wall_pairs, wall_pairs);
   BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
                 spare_wall_pairs, &wall_pairs);
@@ -105,6 +115,97 @@ void Engine::Rebuild() {
   IndexWallRows();
 
   BalanceThreads();
+}
+
+void Engine::WrapBodies() {
+  const long nc = static_cast<long>(c.size());
+  for (long k = 0; k < nc; ++k) {
+    const Vec3 sh = periodic.WrapShift(c.x[k]);
+    if (sh.x == 0 && sh.y == 0 && sh.z == 0) continue;
+    c.x[k] += sh;
+    const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
+    for (int i = s0; i < s1; ++i) s.p[i].x += sh;
+  }
+  for (size_t i = 0; i < s.size(); ++i)
+    if (s.clump[i] < 0) s.p[i].x += periodic.WrapShift(s.p[i].x);
+}
+
+void Engine::BuildPeriodicSphereList() {
+  const int n = static_cast<int>(s.size());
+  double r_max = 0;
+  for (double v : build_r) r_max = std::max(r_max, v);
+  // A pair is listed within r_i + r_j + skin: a sphere further than that from every periodic
+  // face has no partner through one.
+  const double margin = 2 * r_max + skin;
+  ghost_x.assign(x_at_build.begin(), x_at_build.end());
+  ghost_r.assign(build_r.begin(), build_r.end());
+  ghost_clump.assign(s.clump.begin(), s.clump.end());
+  ghost_of.clear();
+  for (int i = 0; i < n; ++i) {
+    const Vec3 x = x_at_build[i];
+    const double xa[3] = {x.x, x.y, x.z};
+    double shift[3][2] = {{0, 0}, {0, 0}, {0, 0}};
+    int options[3] = {1, 1, 1};
+    for (int a = 0; a < 3; ++a) {
+      if (!periodic.on[a]) continue;
+      if (xa[a] < periodic.lo[a] + margin) {
+        shift[a][options[a]++] = periodic.len[a];
+      } else if (xa[a] > periodic.lo[a] + periodic.len[a] - margin) {
+        shift[a][options[a]++] = -periodic.len[a];
+      }
+    }
+    for (int ix = 0; ix < options[0]; ++ix)
+      for (int iy = 0; iy < options[1]; ++iy)
+        for (int iz = 0; iz < options[2]; ++iz) {
+          if (ix == 0 && iy == 0 && iz == 0) continue;
+          ghost_x.push_back(x + Vec3{shift[0][ix], shift[1][iy], shift[2][iz]});
+          ghost_r.push_back(build_r[i]);
+          ghost_clump.push_back(s.clump[i]);
+          ghost_of.push_back(i);
+        }
+  }
+  BuildSphereList(ghost_x, ghost_r, ghost_clump, skin, threads, with_rolling, no_pairs,
+                  &ghost_pairs, &list_scratch);
+  // Fold: a pair of two real spheres stays; a pair of a real sphere p and a ghost of q is the
+  // pair p-q through a face, found twice (p with q's ghost, q with p's): kept once, when
+  // p < q, in p's row. Pairs of two ghosts are copies of pairs already found.
+  std::vector<std::pair<int, int>> across;
+  const int na = static_cast<int>(ghost_x.size());
+  const int* start = ghost_pairs.start.data();
+  const int* other = ghost_pairs.other.data();
+  for (int a = 0; a < na; ++a) {
+    for (int k = start[a]; k < start[a + 1]; ++k) {
+      const int b = other[k];
+      if ((a < n) == (b < n)) continue;
+      const int real = a < n ? a : b;
+      const int orig = ghost_of[(a < n ? b : a) - n];
+      if (real < orig) across.emplace_back(real, orig);
+    }
+  }
+  std::sort(across.begin(), across.end());
+  pairs.start.assign(n + 1, 0);
+  pairs.other.clear();
+  size_t e = 0;
+  for (int i = 0; i < n; ++i) {
+    pairs.start[i] = static_cast<int>(pairs.other.size());
+    // The row's real partners come first (ascending; ghosts are numbered after every sphere).
+    int k = start[i];
+    const int k1 = start[i + 1];
+    while (k < k1 || (e < across.size() && across[e].first == i)) {
+      const bool take_row = k < k1 && other[k] < n &&
+                            (e >= across.size() || across[e].first != i ||
+                             other[k] < across[e].second);
+      if (take_row) {
+        pairs.other.push_back(other[k++]);
+      } else if (e < across.size() && across[e].first == i) {
+        pairs.other.push_back(across[e++].second);
+      } else {
+        k = k1;  // the rest of the row are ghosts
+      }
+    }
+  }
+  pairs.start[n] = static_cast<int>(pairs.other.size());
+  InitHistory(with_rolling, threads, spare_pairs, &pairs, /*symmetric=*/true);
 }
 
 void Engine::AssignMoveBlocks() {

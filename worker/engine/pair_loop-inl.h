@@ -45,7 +45,8 @@ class PairLoop {
         dt_(e.dt),
         tensile_(e.opt.allow_tensile_normal),
         stats_(e.stats_requested ? &e.stats_acc[tid] : nullptr),
-        records_(e.records_valid ? &e.records[tid] : nullptr) {}
+        records_(e.records_valid ? &e.records[tid] : nullptr),
+        periodic_(e.periodic.any()) {}
 
   // Computes the touching pairs (k[q], owner i[q]), q < m.
   [[gnu::always_inline]] void Run(const int* k, const int* i, int m) {
@@ -86,9 +87,10 @@ class PairLoop {
         one_pair &= pair_index[l] == pair_index[0];
         ok &= (ka.species >= 0) & (kb.species >= 0);
         const SpeciesPair& sp = species_[std::max(ka.species, 0) * ns_ + std::max(kb.species, 0)];
-        in.d.x[l] = pa.x.x - pb.x.x;
-        in.d.y[l] = pa.x.y - pb.x.y;
-        in.d.z[l] = pa.x.z - pb.x.z;
+        const Vec3 d = Separation(pa.x, pb.x);
+        in.d.x[l] = d.x;
+        in.d.y[l] = d.y;
+        in.d.z[l] = d.z;
         in.rs[l] = pa.r + pb.r;
         in.r_i[l] = pa.r;
         in.r_j[l] = pb.r;
@@ -171,7 +173,7 @@ class PairLoop {
     const SpherePos& pb = pos_[b];
     const SphereKin& ka = kin_[a];
     const SphereKin& kb = kin_[b];
-    const Vec3 d = pa.x - pb.x;
+    const Vec3 d = Separation(pa.x, pb.x);
     const double rs = pa.r + pb.r;
     const double dist = std::sqrt(Norm2(d));
     ContactGeometry g;
@@ -197,6 +199,12 @@ class PairLoop {
     HertzMindlin(e_.pair_table[ka.mat * nm_ + kb.mat], g, dt_, tensile_, hist_[k],
                  rolling_ ? rolling_ + k : nullptr, cf);
     Apply(a, b, cf, g.n, g.overlap);
+  }
+
+  // x_a - x_b, its nearest image in a periodic box.
+  [[gnu::always_inline]] Vec3 Separation(Vec3 a, Vec3 b) const {
+    const Vec3 d = a - b;
+    return periodic_ ? e_.periodic.Image(d) : d;
   }
 
   // Where the partner's load goes: the main array when this thread owns it, else the buffer.
@@ -265,13 +273,16 @@ class PairLoop {
   const bool tensile_;
   std::vector<ContactAcc>* stats_;
   std::vector<ContactRecord>* records_;
+  const bool periodic_;
   int contacts_ = 0;
   int lo_ = 1 << 30, hi_ = -1;
 };
 
 // Pass 1 and pass 2 over thread `tid`'s owners; returns the number of contacts computed and
-// leaves the range of buffered partners in e.buf_lo/buf_hi[tid].
-int ThreadPairForces(Engine& e, int tid) {
+// leaves the range of buffered partners in e.buf_lo/buf_hi[tid]. kPeriodic: separations are
+// taken as their nearest image (periodic.h).
+template <bool kPeriodic>
+int ThreadPairForcesOf(Engine& e, int tid) {
   PairLoop loop(e, tid);
   const int* __restrict other = e.pairs.other.data();
   const int* __restrict start = e.pairs.start.data();
@@ -302,7 +313,8 @@ int ThreadPairForces(Engine& e, int tid) {
       const int b = other[k];
       const SpherePos& pb = pos[b];
       const double rs = pa.r + pb.r;
-      const int t = Norm2(pa.x - pb.x) < rs * rs;
+      const Vec3 d = kPeriodic ? e.periodic.Image(pa.x - pb.x) : pa.x - pb.x;
+      const int t = Norm2(d) < rs * rs;
       // A touching partner's velocities and load are read in pass 2, a block later: ask for
       // them now (a pair that does not touch asks for the owner's, already in cache).
       const int want = t ? b : i;
@@ -333,6 +345,10 @@ int ThreadPairForces(Engine& e, int tid) {
   e.buf_lo[tid] = loop.lo();
   e.buf_hi[tid] = loop.hi();
   return loop.contacts();
+}
+
+int ThreadPairForces(Engine& e, int tid) {
+  return e.periodic.any() ? ThreadPairForcesOf<true>(e, tid) : ThreadPairForcesOf<false>(e, tid);
 }
 
 }  // namespace

@@ -20,6 +20,12 @@ Status SimulationOptions::Validate() const {
     return Status::InvalidArgument("skin must be >= 0 m (0 = automatic)");
   if (threads < 0) return Status::InvalidArgument("threads must be >= 0 (0 = OpenMP default)");
   if (sort_every < 0) return Status::InvalidArgument("sort_every must be >= 0 steps (0 = never)");
+  for (int a = 0; a < 3; ++a) {
+    const PeriodicAxis& p = periodic[a];
+    if (p.on && !(std::isfinite(p.lo) && std::isfinite(p.hi) && p.hi > p.lo))
+      return Status::InvalidArgument(std::string("periodic ") + "xyz"[a] +
+                                     ": hi must exceed lo, both finite");
+  }
   return Status::Ok();
 }
 

@@ -26,6 +26,7 @@
 #include "worker/engine/material.h"
 #include "worker/engine/snapshot.h"
 #include "model/status.h"
+#include "worker/engine/periodic.h"
 #include "worker/engine/wall.h"
 
 namespace dem {
@@ -53,7 +54,22 @@ struct SimulationOptions {
   int sort_every = 1000;
   int threads = 0;  // OpenMP threads; 0 = automatic (1 per 4000 spheres, at most OMP's default)
   SimdLevel simd = SimdLevel::kAuto;  // Initialize fails if this CPU or build lacks it
+  // Periodic boundaries (periodic.h): along axis a (0 x, 1 y, 2 z) when periodic[a].on, with
+  // period hi - lo, m. Each period must be at least 3 x (2 x the largest bounding radius of a
+  // body + skin) (Initialize says so otherwise). Snapshots give each body inside [lo, hi).
+  struct PeriodicAxis {
+    bool on = false;
+    double lo = 0, hi = 0;  // m
+  };
+  PeriodicAxis periodic[3];
   Status Validate() const;
+  // The periodic axes as the engine uses them (periodic.h).
+  PeriodicBox periodic_box() const {
+    PeriodicBox b;
+    for (int a = 0; a < 3; ++a)
+      if (periodic[a].on) b.Set(a, periodic[a].lo, periodic[a].hi);
+    return b;
+  }
 };
 
 // Body being added: a template placed in the world.

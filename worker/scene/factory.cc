@@ -238,15 +238,31 @@ Status Factories::Insert(State& f, long k, double t, Simulation& sim, FILE* prog
   const Snapshot snap = sim.TakeSnapshot();
   std::vector<std::pair<Eigen::Vector3d, double>> near;
   double obstacle_radius = 0;
+  // Periodic axes: a body near the far face may touch the region through the near one (the
+  // placer tests the images).
+  const PeriodicBox periodic = sim.options().periodic_box();
   for (const BodyState& b : snap.bodies) {
     const double r = sim.prepared_template(b.template_id).bounding_radius * b.scale;
     const double pad = r + reach;
-    if (((b.position.array() >= lo.array() - pad) && (b.position.array() <= hi.array() + pad)).all()) {
+    bool close = false;
+    for (int i = -1; i <= 1 && !close; ++i)
+      for (int j = -1; j <= 1 && !close; ++j)
+        for (int k = -1; k <= 1 && !close; ++k) {
+          if ((i != 0 && !periodic.on[0]) || (j != 0 && !periodic.on[1]) ||
+              (k != 0 && !periodic.on[2]))
+            continue;
+          const Eigen::Vector3d x =
+              b.position + Eigen::Vector3d(i * periodic.len[0], j * periodic.len[1],
+                                           k * periodic.len[2]);
+          close = ((x.array() >= lo.array() - pad) && (x.array() <= hi.array() + pad)).all();
+        }
+    if (close) {
       near.emplace_back(b.position, r);
       obstacle_radius = std::max(obstacle_radius, r);
     }
   }
   BodyPlacer placer(std::move(prims), std::max(max_radius + spec.min_gap, obstacle_radius));
+  placer.SetPeriodic(periodic);
   for (const auto& [x, r] : near) placer.AddObstacle(x, r);
   std::vector<BodyInit> placed;
   PlacementReport report;

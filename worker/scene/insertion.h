@@ -88,6 +88,9 @@ class BodyPlacer {
   Status Place(const PlacementRequest& request, std::vector<BodyInit>* out,
                PlacementReport* report);
 
+  // Periodic axes: a body must also keep clear of the others' images across the faces.
+  void SetPeriodic(const PeriodicBox& p) { periodic_ = p; }
+
   // A body placed by other means (an imported one) that later requests must keep clear of:
   // its centre of mass and bounding radius, m.
   void AddObstacle(const Eigen::Vector3d& center, double bounding_radius);
@@ -102,6 +105,7 @@ class BodyPlacer {
   Cell CellOf(const Eigen::Vector3d& x) const;
   static uint64_t Key(int64_t i, int64_t j, int64_t k);
   bool ClearOfBodies(const Eigen::Vector3d& x, double radius, double gap) const;
+  bool ClearOfBodiesAt(const Eigen::Vector3d& x, double radius, double gap) const;
   bool ClearOfWalls(const std::vector<Eigen::Vector3d>& centers, const std::vector<double>& radii,
                     double bounding_radius, const Eigen::Vector3d& com, double gap) const;
 
@@ -111,6 +115,7 @@ class BodyPlacer {
   std::unordered_map<uint64_t, std::vector<int>> grid_;
   std::vector<Eigen::Vector3d> centers_;
   std::vector<double> radii_;
+  PeriodicBox periodic_;
 };
 
 }  // namespace dem::scene

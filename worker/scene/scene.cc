@@ -60,10 +60,35 @@ bool Scene::WallsMove() const {
 
 namespace {
 
+// "periodic": {"x": [lo, hi], ...}: at least one axis, each a pair of finite numbers lo < hi.
+Status ParsePeriodic(const JsonNode& node, SimulationOptions* o) {
+  DEM_SCENE_OPEN(r, node, {"x", "y", "z"});
+  if (!r.Has("x") && !r.Has("y") && !r.Has("z"))
+    return node.Error("give at least one periodic axis: \"x\", \"y\" or \"z\": [lo, hi] in m");
+  for (int a = 0; a < 3; ++a) {
+    const char key[2] = {"xyz"[a], 0};
+    if (!r.Has(key)) continue;
+    DEM_SCENE_ASSIGN(JsonNode axis, r.Require(key));
+    DEM_SCENE_ASSIGN(std::vector<JsonNode> ends, axis.Array());
+    if (ends.size() != 2) return axis.Error("must be [lo, hi] in m");
+    DEM_SCENE_ASSIGN(double lo, ends[0].Number(NumberRange::Any("m")));
+    DEM_SCENE_ASSIGN(double hi, ends[1].Number(NumberRange::Any("m")));
+    if (!(hi > lo))
+      return axis.Error("hi must exceed lo, got [" + FormatNumber(lo) + ", " + FormatNumber(hi) +
+                        "]");
+    o->periodic[a] = {true, lo, hi};
+  }
+  return Status::Ok();
+}
+
 Status ParseSimulation(const JsonNode& node, SimulationOptions* o) {
   DEM_SCENE_OPEN(r, node,
                  {"gravity", "time_step", "rayleigh_fraction", "skin", "threads",
-                  "allow_tensile_normal", "calibrate_restitution", "sort_every"});
+                  "allow_tensile_normal", "calibrate_restitution", "sort_every", "periodic"});
+  if (r.Has("periodic")) {
+    DEM_SCENE_ASSIGN(JsonNode periodic, r.Require("periodic"));
+    DEM_RETURN_IF_ERROR(ParsePeriodic(periodic, o));
+  }
   DEM_RETURN_IF_ERROR(r.Vector3("gravity", &o->gravity, NumberRange::Any("m/s^2")));
   DEM_RETURN_IF_ERROR(r.Number("time_step", NumberRange::NonNegative("s"), &o->time_step));
   DEM_RETURN_IF_ERROR(r.Number("rayleigh_fraction", NumberRange::Interval(0, false, 1, true),

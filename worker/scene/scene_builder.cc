@@ -238,6 +238,7 @@ Status InsertBodies(const Scene& scene, TemplateTable& table,
     }
   }
   BodyPlacer placer(std::move(prims), max_radius);
+  placer.SetPeriodic(scene.options.periodic_box());
   std::vector<BodyInit> bodies;
   for (size_t i = 0; i < scene.insertion.size(); ++i) {
     const InsertionBlock& b = scene.insertion[i];
