@@ -207,6 +207,50 @@ TEST(PeriodicTest, TwoPeriodicAxesContactsAreThoseOfAllNearestImagesAndMomentumI
   }
 }
 
+// A gas of 216 balls in a box periodic along all three axes, no gravity, no walls: the same
+// checks (contacts against the brute-force nearest-image search, momentum along every axis).
+TEST(PeriodicTest, ThreePeriodicAxesAGasKeepsItsMomentumAndItsContactsAreAllFound) {
+  SimulationOptions o = NoGravity(false);
+  o.threads = 2;
+  for (int a = 0; a < 3; ++a) o.periodic[a] = {true, 0.0, 0.072};
+  Simulation sim(o);
+  const int mat = Material1(sim);
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int iz = 0; iz < 6; ++iz)
+    for (int iy = 0; iy < 6; ++iy)
+      for (int ix = 0; ix < 6; ++ix)
+        AddBall(sim, mat,
+                Eigen::Vector3d(0.012 * ix + 0.0009 * u(rng), 0.012 * iy + 0.0009 * u(rng),
+                                0.012 * iz + 0.0009 * u(rng)),
+                {0.5 * u(rng), 0.5 * u(rng), 0.5 * u(rng)});
+  ASSERT_TRUE(sim.Initialize().ok());
+  auto momentum = [&] {
+    Eigen::Vector3d p = Eigen::Vector3d::Zero();
+    for (const BodyState& b : sim.TakeSnapshot().bodies) p += b.mass * b.velocity;
+    return p;
+  };
+  const Eigen::Vector3d p0 = momentum();
+  const double scale = sim.TakeSnapshot().bodies[0].mass * 0.5 * 216;
+  long touching = 0;
+  for (int step = 0; step < 2000; ++step) {
+    sim.Step();
+    if (step % 10 != 0) continue;
+    const Snapshot s = sim.TakeSnapshot();
+    int brute = 0;
+    for (size_t i = 0; i < s.spheres.size(); ++i)
+      for (size_t j = i + 1; j < s.spheres.size(); ++j) {
+        Eigen::Vector3d d = s.spheres[j].position - s.spheres[i].position;
+        for (int a = 0; a < 3; ++a) d[a] -= 0.072 * std::round(d[a] / 0.072);
+        brute += d.norm() < 2 * kR;
+      }
+    ASSERT_EQ(sim.num_contacts(), brute) << "step " << step;
+    touching += brute;
+  }
+  EXPECT_GT(touching, 50);  // the gas collides
+  EXPECT_LT((momentum() - p0).norm(), 1e-9 * scale);
+}
+
 TEST(PeriodicTest, APeriodTooShortOrEmptyIsRefusedNamingTheAxis) {
   SimulationOptions o = NoGravity(false);
   o.periodic[1] = {true, 0.0, 0.03};  // < 3 x (2 x 5 mm + 2.5 mm) = 37.5 mm

@@ -22,9 +22,10 @@ Status SimulationOptions::Validate() const {
   if (sort_every < 0) return Status::InvalidArgument("sort_every must be >= 0 steps (0 = never)");
   for (int a = 0; a < 3; ++a) {
     const PeriodicAxis& p = periodic[a];
-    if (p.on && !(std::isfinite(p.lo) && std::isfinite(p.hi) && p.hi > p.lo))
+    if (p.on && !(std::isfinite(p.lo) && std::isfinite(p.hi) && p.hi > p.lo &&
+                  std::isfinite(p.hi - p.lo)))
       return Status::InvalidArgument(std::string("periodic ") + "xyz"[a] +
-                                     ": hi must exceed lo, both finite");
+                                     ": hi must exceed lo, both finite (and their difference)");
   }
   return Status::Ok();
 }
