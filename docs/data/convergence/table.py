@@ -3,7 +3,7 @@
 
 quick: the three replicates of the session-12 grid (../paper_grid_quick_3rep_s12.csv);
 medium and standard: one result.json per case in medium_SLOPE_STONE_rR/ and
-standard_SLOPE_STONE/ (standard 45/30 is ../standard_45_30/, session 9).
+standard_SLOPE_STONE_rR/ (until it reruns, standard 45/30 is ../standard_45_30/, session 9).
 Prints a markdown table per case: mean +- sample sd (n) of each scalar, and Table 2's angles.
 Run: python3 docs/data/convergence/table.py
 """
@@ -68,7 +68,7 @@ def main():
         groups = {
             "quick": quick(slope, stone),
             "medium": results(os.path.join(HERE, f"medium_{slope}_{stone}_r*", "result.json")),
-            "standard": results(os.path.join(HERE, f"standard_{slope}_{stone}", "result.json")),
+            "standard": results(os.path.join(HERE, f"standard_{slope}_{stone}_r*", "result.json")),
         }
         if (slope, stone) == (45, 30) and not groups["standard"]:
             groups["standard"] = results(os.path.join(DATA, "standard_45_30", "result.json"))
