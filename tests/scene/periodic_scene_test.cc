@@ -147,6 +147,48 @@ TEST(PeriodicSceneTest, ABodyIsNotPlacedOnAnotherThroughAFace) {
   EXPECT_TRUE(b2.ok()) << b2.status().message();
 }
 
+// The same two places with the second body coming from a factory (no gravity): its one body
+// due at t = 0.01 s does not fit through the face, and the summary says so; 0.2 mm further on
+// it goes in.
+TEST(PeriodicSceneTest, AFactoryKeepsClearOfBodiesThroughAFace) {
+  const std::string scene = R"({
+  "simulation": {"gravity": [0, 0, 0], "periodic": {"x": [0, 0.06]}},
+  "materials": [{"name": "grain", "density": 2500, "shear_modulus": 1e6, "poisson_ratio": 0.25}],
+  "templates": [{"name": "ball", "sphere": {"radius": 0.002}}],
+  "insertion": [
+    {"name": "a", "template": "ball", "count": 1,
+     "region": {"lo": [0.056, -0.002, 0], "hi": [0.06015, 0.002, 0.004]}}
+  ],
+  "factories": [
+    {"name": "b", "template": "ball", "rate": 100, "start": 0, "end": 0.01, "interval": 0.01,
+     "max_attempts": 200, "region": {"type": "box", "lo": [0, -0.002, 0], "hi": [0.004, 0.002, 0.004]}}
+  ],
+  "stages": {"run": {"time": 0.015}},
+  "outputs": {"snapshot_interval": 0, "timeseries_interval": 0.005}
+})";
+  auto run = [](const std::string& text, const std::string& name) -> Result<RunSummary> {
+    Result<Scene> s = ParseScene(text, "scene.json", "");
+    if (!s.ok()) return s.status();
+    Result<BuiltScene> b = BuildSimulation(*s, {.threads = 1});
+    if (!b.ok()) return b.status();
+    RunnerOptions ro;
+    ro.out_dir = ::testing::TempDir() + "/" + name;
+    std::filesystem::remove_all(ro.out_dir);
+    ro.progress = nullptr;
+    return RunScene(*s, &*b, ro);
+  };
+  Result<RunSummary> blocked = run(scene, "periodic_factory_blocked");
+  ASSERT_TRUE(blocked.ok()) << blocked.status().message();
+  ASSERT_EQ(blocked->factories.size(), 1u);
+  EXPECT_EQ(blocked->factories[0].bodies, 0);
+  EXPECT_GE(blocked->factories[0].short_insertions, 1);
+  Result<RunSummary> fits = run(
+      Patch(scene, "\"lo\": [0, -0.002, 0], \"hi\": [0.004,", "\"lo\": [0.0002, -0.002, 0], \"hi\": [0.00425,"),
+      "periodic_factory_fits");
+  ASSERT_TRUE(fits.ok()) << fits.status().message();
+  EXPECT_EQ(fits->factories[0].bodies, 1);
+}
+
 TEST(PeriodicSceneTest, BadPeriodicFieldsAreNamed) {
   struct Case {
     std::string to, expect;
