@@ -6,8 +6,11 @@ Run one: DEMSVC_BUILD=build python3 tests/service/python_client_test.py PythonLi
 """
 import json
 import os
+import signal
 import subprocess
 import sys
+import threading
+import time
 import unittest
 
 sys.path.insert(0, os.path.dirname(__file__))
@@ -126,6 +129,33 @@ class PythonLibraryTest(ServiceCase):
             with self.assertRaises(demsvc.DemError) as e:
                 c.sweeps()
             self.assertEqual(e.exception.code, "UNAVAILABLE")
+
+    def test_a_watch_rides_out_a_demd_restart(self):
+        # No worker at first: the case waits queued while demd is killed and started again,
+        # this time with a worker; the watch that began before carries on to the end.
+        s = self.make("pyrestart")
+        s.start_demd()
+        with demsvc.Client(s.addr, timeout=10) as c:
+            case = c.submit_case(45, 30, preset="tiny", overrides=CHEAP_OVERRIDES)
+            result, events = {}, []
+
+            def follow():
+                try:
+                    result["final"] = c.watch(case["id"], events.append, timeout=200)
+                except Exception as e:  # noqa: BLE001 (reported below)
+                    result["error"] = e
+
+            t = threading.Thread(target=follow)
+            t.start()
+            harness.wait_for(lambda: events, 10, "the first watch event")
+            s.stop_demd(signal.SIGKILL)
+            time.sleep(2)
+            s.start_demd(extra=["--local-workers", "1"])
+            t.join(240)
+            self.assertFalse(t.is_alive())
+            self.assertNotIn("error", result, result.get("error"))
+            self.assertEqual(result["final"]["state"], "succeeded")
+            self.assertEqual(events[0]["case"]["state"], "queued")
 
     def test_tokens_and_tls(self):
         s = self.make("pytls", tokens=[("client", "py-secret")])
