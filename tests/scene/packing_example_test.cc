@@ -14,16 +14,12 @@
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
+#include "tests/scene/scene_test_util.h"
 
 namespace dem::scene {
 namespace {
 
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testutil::ReadAll;
 
 std::string Example(const std::string& name) {
   return ReadAll(std::string(DEMSVC_SOURCE_DIR) + "/examples/packing/" + name);

@@ -14,16 +14,12 @@
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
+#include "tests/scene/scene_test_util.h"
 
 namespace dem::scene {
 namespace {
 
-std::string Patch(std::string text, const std::string& from, const std::string& to) {
-  const size_t at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "patch target not found: " << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
+using testutil::Patch;
 
 // Gravity tilted 20 degrees along +x: a strip 60 x 40 mm, periodic in x and y, over a rough
 // floor; 80 balls of 2 mm inserted at random over the whole strip (faces included), their

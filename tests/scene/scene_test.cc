@@ -9,9 +9,13 @@
 
 #include "worker/scene/runner.h"
 #include "worker/scene/scene_builder.h"
+#include "tests/scene/scene_test_util.h"
 
 namespace dem::scene {
 namespace {
+
+using testutil::Patch;
+using testutil::ReadAll;
 
 // A small valid scene; tests patch one piece of it at a time.
 const char kBase[] = R"({
@@ -42,13 +46,6 @@ const char kBase[] = R"({
   "stages": {"run": {"time": 0.01}},
   "outputs": {"timeseries_interval": 0.002, "snapshot_interval": 0.005}
 })";
-
-std::string Patch(std::string text, const std::string& from, const std::string& to) {
-  const size_t at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "patch target not found: " << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
 
 Result<Scene> Parse(const std::string& text) { return ParseScene(text, "scene.json", ""); }
 
@@ -383,13 +380,6 @@ TEST(InsertionTest, RegionSmallerThanTheBodyIsAnError) {
   ASSERT_FALSE(b.ok());
   EXPECT_NE(b.status().message().find("region is too small along z"), std::string::npos)
       << b.status().message();
-}
-
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
 }
 
 TEST(RunnerTest, ShortRunWritesEveryOutput) {

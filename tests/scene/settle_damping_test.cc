@@ -13,23 +13,13 @@
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
+#include "tests/scene/scene_test_util.h"
 
 namespace dem::scene {
 namespace {
 
-std::string Patch(std::string text, const std::string& from, const std::string& to) {
-  const size_t at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "patch target not found: " << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
-
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using testutil::Patch;
+using testutil::ReadAll;
 
 // 16 balls of 2 mm dropped from 1-6 mm above an elastic, frictionless floor: undamped, they
 // bounce for ever (a ball's kinetic energy at 1 mm of fall is 3e-6 J, far above the threshold).

@@ -14,9 +14,12 @@
 #include "worker/scene/scene.h"
 #include "worker/engine/snapshot_writer.h"
 #include "worker/scene/scene_builder.h"
+#include "tests/scene/scene_test_util.h"
 
 namespace dem::scene {
 namespace {
+
+using testutil::Patch;
 
 struct Moments {
   double n = 0, mean = 0, sd = 0, lo = INFINITY, hi = 0;
@@ -152,13 +155,6 @@ const char kScene[] = R"({
   "stages": {"run": {"time": 0.001}},
   "outputs": {"snapshot_interval": 0, "formats": ["csv"]}
 })";
-
-std::string Patch(std::string text, const std::string& from, const std::string& to) {
-  const size_t at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "patch target not found: " << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
 
 TEST(SizeDistributionTest, ASceneInsertsBodiesOfTheCurvesSizesAndImportsThemBack) {
   Result<Scene> s = ParseScene(kScene, "scene.json", "");

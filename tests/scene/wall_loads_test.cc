@@ -16,27 +16,17 @@
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
 #include "worker/scene/scene_builder.h"
+#include "tests/scene/scene_test_util.h"
 
 namespace dem::scene {
 namespace {
 
+using testutil::Patch;
+using testutil::ReadAll;
+
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kRadius = 0.002, kDensity = 2500;
 const double kBallMass = kDensity * 4.0 / 3.0 * kPi * kRadius * kRadius * kRadius;
-
-std::string Patch(std::string text, const std::string& from, const std::string& to) {
-  const size_t at = text.find(from);
-  EXPECT_NE(at, std::string::npos) << "patch target not found: " << from;
-  if (at != std::string::npos) text.replace(at, from.size(), to);
-  return text;
-}
-
-std::string ReadAll(const std::string& path) {
-  std::ifstream in(path);
-  std::ostringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
 
 // timeseries.csv as columns by header name (plain names only: no quoted fields).
 std::map<std::string, std::vector<double>> ReadColumns(const std::string& path) {
