@@ -43,6 +43,27 @@ struct PeriodicBox {
     if (on[2]) d.z -= len[2] * std::round(d.z * inv[2]);
     return d;
   }
+  // Calls f(dx, dy, dz) for the shift to every image one period away along the periodic axes
+  // and their combinations (0 along the others), the zero shift first: 27 calls at most. Stops
+  // at the first call that returns false, and returns false then.
+  template <class F>
+  bool ForEachShift(F&& f) const {
+    double s[3][3];
+    int n[3];
+    for (int a = 0; a < 3; ++a) {
+      s[a][0] = 0;
+      n[a] = 1;
+      if (on[a]) {
+        s[a][n[a]++] = len[a];
+        s[a][n[a]++] = -len[a];
+      }
+    }
+    for (int i = 0; i < n[0]; ++i)
+      for (int j = 0; j < n[1]; ++j)
+        for (int k = 0; k < n[2]; ++k)
+          if (!f(s[0][i], s[1][j], s[2][k])) return false;
+    return true;
+  }
   // The whole periods that bring point x into [lo, hi) on the periodic axes (0 on the others).
   Vec3 WrapShift(Vec3 x) const {
     Vec3 s{0, 0, 0};

@@ -244,18 +244,10 @@ Status Factories::Insert(State& f, long k, double t, Simulation& sim, FILE* prog
   for (const BodyState& b : snap.bodies) {
     const double r = sim.prepared_template(b.template_id).bounding_radius * b.scale;
     const double pad = r + reach;
-    bool close = false;
-    for (int i = -1; i <= 1 && !close; ++i)
-      for (int j = -1; j <= 1 && !close; ++j)
-        for (int k = -1; k <= 1 && !close; ++k) {
-          if ((i != 0 && !periodic.on[0]) || (j != 0 && !periodic.on[1]) ||
-              (k != 0 && !periodic.on[2]))
-            continue;
-          const Eigen::Vector3d x =
-              b.position + Eigen::Vector3d(i * periodic.len[0], j * periodic.len[1],
-                                           k * periodic.len[2]);
-          close = ((x.array() >= lo.array() - pad) && (x.array() <= hi.array() + pad)).all();
-        }
+    const bool close = !periodic.ForEachShift([&](double dx, double dy, double dz) {
+      const Eigen::Vector3d x = b.position + Eigen::Vector3d(dx, dy, dz);
+      return !((x.array() >= lo.array() - pad) && (x.array() <= hi.array() + pad)).all();
+    });
     if (close) {
       near.emplace_back(b.position, r);
       obstacle_radius = std::max(obstacle_radius, r);

@@ -65,25 +65,10 @@ uint64_t BodyPlacer::Key(int64_t i, int64_t j, int64_t k) {
 }
 
 bool BodyPlacer::ClearOfBodies(const Eigen::Vector3d& x, double radius, double gap) const {
-  if (!periodic_.any()) return ClearOfBodiesAt(x, radius, gap);
   // x and its images one period away on each periodic axis (9 on two axes).
-  double shifts[3][3];
-  int n[3];
-  for (int a = 0; a < 3; ++a) {
-    shifts[a][0] = 0;
-    n[a] = 1;
-    if (periodic_.on[a]) {
-      shifts[a][n[a]++] = periodic_.len[a];
-      shifts[a][n[a]++] = -periodic_.len[a];
-    }
-  }
-  for (int i = 0; i < n[0]; ++i)
-    for (int j = 0; j < n[1]; ++j)
-      for (int k = 0; k < n[2]; ++k)
-        if (!ClearOfBodiesAt(x + Eigen::Vector3d(shifts[0][i], shifts[1][j], shifts[2][k]),
-                             radius, gap))
-          return false;
-  return true;
+  return periodic_.ForEachShift([&](double dx, double dy, double dz) {
+    return ClearOfBodiesAt(x + Eigen::Vector3d(dx, dy, dz), radius, gap);
+  });
 }
 
 bool BodyPlacer::ClearOfBodiesAt(const Eigen::Vector3d& x, double radius, double gap) const {
