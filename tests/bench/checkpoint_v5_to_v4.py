@@ -1,0 +1,24 @@
+#!/usr/bin/python3
+"""Rewrites a demsvc engine checkpoint of version 5 (DEMCKPT5) as version 4 (DEMCKPT4), the
+format commit 4d79426 reads, for timing both builds on one state. Possible only when no sink
+has removed a body (v4 has no ids): the v5 header's body count, next id and skin go, the
+bodies' three int32s are byte for byte the raw v4 struct (bool, padding, two ints) on
+little-endian x86-64, and the trailing body ids (identity) and empty sink tallies go."""
+import struct, sys
+
+src, dst = sys.argv[1], sys.argv[2]
+data = open(src, 'rb').read()
+assert data[:8] == b'DEMCKPT5', 'not a v5 checkpoint'
+ns, nc, nw, np_, nb, next_id = struct.unpack_from('<QQQQQq', data, 8)
+assert nb == next_id, f'{next_id - nb} bodies were removed: v4 cannot hold that'
+removed_count, = struct.unpack_from('<Q', data, len(data) - 8)
+assert removed_count == 0, 'sink tallies present'
+tail = 8 + 4 * nb + 8
+ids_at = len(data) - tail
+count, = struct.unpack_from('<Q', data, ids_at)
+assert count == nb, f'body id count {count} != {nb}'
+ids = struct.unpack_from(f'<{nb}i', data, ids_at + 8)
+assert all(ids[b] == b for b in range(nb)), 'ids are not the indices'
+out = b'DEMCKPT4' + data[8:40] + data[64:ids_at]
+open(dst, 'wb').write(out)
+print(f'{src}: {ns} spheres, {nc} clumps, {nb} bodies -> {dst} ({len(out)} bytes)')
