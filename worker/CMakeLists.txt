@@ -14,10 +14,26 @@ set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/engine/pair_forces.cc
                             ${CMAKE_CURRENT_SOURCE_DIR}/engine/clump_motion.cc
                             PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
-# Scene loading and the offline runner (JSON scenes); also engine-only.
+# The scene format: JSON, the scene parser and a scene's rules as the service takes it
+# (scene_input.h). Engine headers for the types, no engine code: demd links this one to
+# validate scenes at submission.
+set(DEM_SCENE_FORMAT_SOURCES
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/json.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/json_patch.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/json_reader.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/json_writer.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/scene.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/scene_input.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/scene_objects.cc
+    ${CMAKE_CURRENT_SOURCE_DIR}/scene/size_distribution.cc)
+add_library(dem_scene_format STATIC ${DEM_SCENE_FORMAT_SOURCES})
+target_link_libraries(dem_scene_format PUBLIC dem_model Eigen3::Eigen)
+
+# Scene building and the offline runner (JSON scenes); engine-only.
 file(GLOB DEM_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cc)
+list(REMOVE_ITEM DEM_SCENE_SOURCES ${DEM_SCENE_FORMAT_SOURCES})
 add_library(dem_scene STATIC ${DEM_SCENE_SOURCES})
-target_link_libraries(dem_scene PUBLIC dem_engine)
+target_link_libraries(dem_scene PUBLIC dem_scene_format dem_engine)
 
 # Sweep statistics and least-squares fits: plain numbers in, plain numbers out (Eigen only).
 # demd links this one to answer GetSweepStats without linking the engine.

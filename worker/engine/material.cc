@@ -26,27 +26,6 @@ Status Material::Validate() const {
   return Status::Ok();
 }
 
-const char* RollingModelName(RollingModel m) {
-  switch (m) {
-    case RollingModel::kNone: return "none";
-    case RollingModel::kCdt: return "cdt";
-    case RollingModel::kCdtLiggghts: return "cdt_liggghts";
-    case RollingModel::kEpsd: return "epsd";
-  }
-  return "?";
-}
-
-bool ParseRollingModel(const std::string& name, RollingModel* out) {
-  for (RollingModel m : {RollingModel::kNone, RollingModel::kCdt, RollingModel::kCdtLiggghts,
-                         RollingModel::kEpsd}) {
-    if (name == RollingModelName(m)) {
-      *out = m;
-      return true;
-    }
-  }
-  return false;
-}
-
 Status InteractionProps::Validate() const {
   if (!(restitution > 0 && restitution <= 1))
     return Status::InvalidArgument("restitution must be in (0, 1], got " + Num(restitution));

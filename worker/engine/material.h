@@ -32,9 +32,27 @@ enum class RollingModel {
   kCdtLiggghts,  // LIGGGHTS `cdt`: tau = -mu_r (kn dn) R* w_r/|w_r|, w_r = w_i - w_j in contact plane
   kEpsd,         // elastic-plastic spring-dashpot (Ai et al. 2011, LIGGGHTS epsd2)
 };
-const char* RollingModelName(RollingModel m);
+// (Inline: the scene parser, which demd links without the engine, reads the names.)
+inline const char* RollingModelName(RollingModel m) {
+  switch (m) {
+    case RollingModel::kNone: return "none";
+    case RollingModel::kCdt: return "cdt";
+    case RollingModel::kCdtLiggghts: return "cdt_liggghts";
+    case RollingModel::kEpsd: return "epsd";
+  }
+  return "?";
+}
 // Parses "none", "cdt", "cdt_liggghts", "epsd"; false if the name is unknown.
-bool ParseRollingModel(const std::string& name, RollingModel* out);
+inline bool ParseRollingModel(const std::string& name, RollingModel* out) {
+  for (RollingModel m : {RollingModel::kNone, RollingModel::kCdt, RollingModel::kCdtLiggghts,
+                         RollingModel::kEpsd}) {
+    if (name == RollingModelName(m)) {
+      *out = m;
+      return true;
+    }
+  }
+  return false;
+}
 
 struct InteractionProps {
   double restitution = 0.5;        // e, dimensionless, in (0, 1]

@@ -47,6 +47,9 @@ class Json {
   const std::vector<Json>& items() const { return items_; }
   const std::vector<Member>& members() const { return members_; }  // in document order
   const Json* Find(std::string_view key) const;  // nullptr if absent or not an object
+  // For editing a parsed tree (json_patch.h): nullptr for the wrong type.
+  std::vector<Json>* mutable_items() { return type_ == Type::kArray ? &items_ : nullptr; }
+  std::vector<Member>* mutable_members() { return type_ == Type::kObject ? &members_ : nullptr; }
 
   int line() const { return line_; }
   int column() const { return column_; }
