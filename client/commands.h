@@ -15,12 +15,13 @@ struct Command {
   int (*run)(const std::vector<std::string>& args);
 };
 
-// In table order: submit, sweep, list, status, watch, results, fetch, report, plot, cancel,
+// In table order: submit, sweep, submit-scene, list, status, watch, results, fetch, report, plot, cancel,
 // health.
 const std::vector<Command>& Commands();
 
 int Submit(const std::vector<std::string>& args);
 int SubmitSweep(const std::vector<std::string>& args);
+int SubmitScene(const std::vector<std::string>& args);
 int List(const std::vector<std::string>& args);
 int Status(const std::vector<std::string>& args);
 int Watch(const std::vector<std::string>& args);
@@ -31,7 +32,7 @@ int Health(const std::vector<std::string>& args);
 int Report(const std::vector<std::string>& args);
 int Plot(const std::vector<std::string>& args);
 
-extern const char kSubmitUsage[], kSweepUsage[], kListUsage[], kStatusUsage[], kWatchUsage[],
+extern const char kSubmitUsage[], kSweepUsage[], kSubmitSceneUsage[], kListUsage[], kStatusUsage[], kWatchUsage[],
     kResultsUsage[], kFetchUsage[], kCancelUsage[], kHealthUsage[], kReportUsage[], kPlotUsage[];
 
 // Prints a case's deposit table (or JSON) after it succeeded; the exit code.

@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 
@@ -26,7 +27,26 @@ bool StateFromName(const std::string& name, v1::JobState* s) {
   return true;
 }
 
+std::string SceneValues(const v1::CaseSpec& s) {
+  // In field order (the map's own order is not fixed).
+  std::vector<std::pair<std::string, std::string>> v(s.scene().values().begin(),
+                                                     s.scene().values().end());
+  std::sort(v.begin(), v.end());
+  std::string out;
+  for (const auto& [field, value] : v)
+    out += (out.empty() ? "" : " ") + field + "=" + (value.size() > 40 ? value.substr(0, 37) + "..." : value);
+  return out;
+}
+
 std::string Describe(const v1::CaseSpec& s) {
+  if (s.has_scene()) {
+    std::string out = "scene " + (s.scene().name().empty() ? std::string("(unnamed)")
+                                                            : "\"" + s.scene().name() + "\"");
+    const int n = s.scene().files_size();
+    if (n > 0) out += " (" + std::to_string(n) + (n == 1 ? " file)" : " files)");
+    if (!s.scene().values().empty()) out += ", " + SceneValues(s);
+    return out;
+  }
   std::string out = Fmt("%g deg / ", s.slope_deg()) + Fmt("%g %% stone, replicate ", s.stone_pct()) +
                     std::to_string(s.replicate()) + ", preset " + s.preset();
   if (s.has_seed()) out += ", seed " + std::to_string(s.seed());
@@ -57,6 +77,10 @@ std::string CaseLine(const v1::Case& c) {
                 StateName(c.state()).c_str(), c.spec().slope_deg(), c.spec().stone_pct(),
                 c.spec().replicate(), c.spec().preset().c_str());
   std::string out = head;
+  if (c.spec().has_scene()) {
+    std::snprintf(head, sizeof head, "%-8s %-9s ", c.id().c_str(), StateName(c.state()).c_str());
+    out = head + Describe(c.spec());
+  }
   if (c.state() == v1::JOB_STATE_RUNNING) {
     out += "  " + ProgressBar(c.progress(), 20);
     if (c.cancel_requested()) out += " (stopping)";
@@ -116,6 +140,20 @@ std::string DepositTable(const v1::DepositResult& r) {
     out += buf;
   }
   out += "  stop reason: " + r.stop_reason() + " (settling: " + r.settle_reason() + ")\n";
+  return out;
+}
+
+std::string SceneTable(const v1::DepositResult& r) {
+  std::vector<std::pair<std::string, double>> v(r.scalars().begin(), r.scalars().end());
+  std::sort(v.begin(), v.end());
+  std::string out;
+  for (const auto& [name, value] : v) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "  %-42s %14.6g\n", name.c_str(), value);
+    out += buf;
+  }
+  out += "  stop reason: " + r.stop_reason() +
+         (r.settle_reason().empty() ? "" : " (settling: " + r.settle_reason() + ")") + "\n";
   return out;
 }
 

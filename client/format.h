@@ -14,8 +14,11 @@ namespace dem::cli {
 
 std::string StateName(v1::JobState s);  // "queued", "running", ...
 bool StateFromName(const std::string& name, v1::JobState* s);
-// "45 deg / 30 % stone, replicate 0, preset quick"
+// "45 deg / 30 % stone, replicate 0, preset quick"; a scene case:
+// 'scene "chute" (1 files), default_interaction.sliding_friction=0.4'
 std::string Describe(const v1::CaseSpec& s);
+// A scene sweep's case: its varied fields' values, "field=value ..." by field.
+std::string SceneValues(const v1::CaseSpec& s);
 // One line: id, state, coordinates, progress or error.
 std::string CaseLine(const v1::Case& c);
 std::string SweepLine(const v1::Sweep& s);
@@ -24,6 +27,8 @@ std::string ProgressBar(const v1::Progress& p, int width);
 std::string HumanDuration(double s);
 // The headline scalars of the deposit (the table's `summary` rows), one per line with units.
 std::string DepositTable(const v1::DepositResult& r);
+// A scene case's scalars (all of them, by name) and its stop reason, one per line.
+std::string SceneTable(const v1::DepositResult& r);
 // The result's columns of --csv: stop_reason, settle_reason, then every scalar of the result
 // table (model/result_scalars.h) in its order.
 std::vector<std::string> ScalarColumns();

@@ -14,6 +14,8 @@ const std::vector<Command>& Commands() {
   static const std::vector<Command> table = {
       {"submit", "queue one flume case (--slope DEG --stone PCT)", kSubmitUsage, Submit},
       {"sweep", "queue slopes x stone contents x replicates", kSweepUsage, SubmitSweep},
+      {"submit-scene", "queue your own scene (and its files), or a sweep of it (--vary)",
+       kSubmitSceneUsage, SubmitScene},
       {"list", "list cases or sweeps", kListUsage, List},
       {"status", "show a case or a sweep", kStatusUsage, Status},
       {"watch", "follow a case or sweep live until it ends", kWatchUsage, Watch},

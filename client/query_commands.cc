@@ -3,6 +3,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <set>
+#include <algorithm>
 
 #include "client/cli.h"
 #include "client/commands.h"
@@ -168,7 +170,8 @@ int PrintCaseResult(const Connection& c, const std::string& id, bool json) {
     return kOk;
   }
   std::printf("%s: %s\n%s", id.c_str(), Describe(r.case_().spec()).c_str(),
-              DepositTable(r.result()).c_str());
+              r.case_().spec().has_scene() ? SceneTable(r.result()).c_str()
+                                           : DepositTable(r.result()).c_str());
   std::printf("  files: %d (demctl fetch %s --out DIR)\n", r.artifacts_size(), id.c_str());
   return kOk;
 }
@@ -303,6 +306,62 @@ void PrintResultsCsv(const std::vector<v1::CaseResult>& results) {
   }
 }
 
+// A scene sweep's --csv: the case, its varied fields, then every scalar any case has.
+void PrintSceneCsv(const std::vector<v1::CaseResult>& results) {
+  std::set<std::string> fields, names;
+  for (const v1::CaseResult& r : results) {
+    for (const auto& [f, v] : r.case_().spec().scene().values()) fields.insert(f);
+    for (const auto& [n, v] : r.result().scalars()) names.insert(n);
+  }
+  std::printf("id,replicate,state,stop_reason,settle_reason");
+  for (const std::string& f : fields) std::printf(",%s", CsvEscape(f).c_str());
+  for (const std::string& n : names) std::printf(",%s", n.c_str());
+  std::printf("\n");
+  for (const v1::CaseResult& r : results) {
+    const v1::Case& k = r.case_();
+    std::printf("%s,%d,%s,%s,%s", k.id().c_str(), k.spec().replicate(),
+                StateName(k.state()).c_str(), r.result().stop_reason().c_str(),
+                r.result().settle_reason().c_str());
+    const auto& values = k.spec().scene().values();
+    for (const std::string& f : fields) {
+      auto it = values.find(f);
+      std::printf(",%s", it == values.end() ? "" : CsvEscape(it->second).c_str());
+    }
+    for (const std::string& n : names) {
+      auto it = r.result().scalars().find(n);
+      std::printf(",%s", it == r.result().scalars().end() || !std::isfinite(it->second)
+                             ? ""
+                             : CsvEscape(ScalarValue(r.result(), n)).c_str());
+    }
+    std::printf("\n");
+  }
+}
+
+// A scene sweep's cases and the replicate statistics of each group (its fields' values).
+void PrintSceneSweepTables(const std::vector<v1::CaseResult>& results,
+                           const v1::SweepStats& stats) {
+  for (const v1::CaseResult& r : results) {
+    const v1::Case& k = r.case_();
+    std::printf("%-8s %-9s rep %-3d %s", k.id().c_str(), StateName(k.state()).c_str(),
+                k.spec().replicate(), SceneValues(k.spec()).c_str());
+    if (r.has_result()) std::printf("  (%s)", r.result().stop_reason().c_str());
+    std::printf("\n");
+  }
+  if (stats.groups_size() == 0) return;
+  std::printf("\nreplicate mean +- std by group (%d succeeded cases)\n", stats.cases_used());
+  for (const v1::GroupStats& g : stats.groups()) {
+    std::vector<std::pair<std::string, std::string>> labels(g.values().begin(), g.values().end());
+    std::sort(labels.begin(), labels.end());
+    std::string head;
+    for (const auto& [f, v] : labels) head += (head.empty() ? "" : ", ") + f + " = " + v;
+    std::printf("%s (%d replicates)\n", head.empty() ? "all cases" : head.c_str(), g.replicates());
+    std::vector<std::string> names;
+    for (const auto& [n, m] : g.mean()) names.push_back(n);
+    std::sort(names.begin(), names.end());
+    for (const std::string& n : names) std::printf("  %-42s %s\n", n.c_str(), MeanStd(g, n).c_str());
+  }
+}
+
 // The sweep's cases and its statistics as text tables.
 void PrintSweepTables(const std::vector<v1::CaseResult>& results, const v1::SweepStats& stats) {
   std::printf("%-8s %5s %5s %3s %-9s %9s %8s %10s %8s %8s %8s\n", "case", "slope", "stone", "rep",
@@ -384,8 +443,13 @@ int Results(const std::vector<std::string>& argv) {
   std::vector<v1::CaseResult> results;
   if (grpc::Status s = FetchResults(c, cases, &results); !s.ok())
     return RpcError("results " + id, s, c);
+  const bool scene = !cases.empty() && cases.front().spec().has_scene();
   if (csv) {
-    PrintResultsCsv(results);
+    if (scene) {
+      PrintSceneCsv(results);
+    } else {
+      PrintResultsCsv(results);
+    }
     return kOk;
   }
   v1::GetSweepStatsRequest streq;
@@ -400,7 +464,11 @@ int Results(const std::vector<std::string>& argv) {
     std::printf("],\n\"stats\": %s}\n", ToJson(stats).c_str());
     return kOk;
   }
-  PrintSweepTables(results, stats);
+  if (scene) {
+    PrintSceneSweepTables(results, stats);
+  } else {
+    PrintSweepTables(results, stats);
+  }
   return kOk;
 }
 

@@ -62,6 +62,10 @@ class Status {
   Status WithPrefix(const std::string& prefix) const {
     return ok() ? *this : Status(code_, prefix + ": " + message_);
   }
+  // A copy with another message and the same code.
+  Status WithMessage(std::string msg) const {
+    return ok() ? *this : Status(code_, std::move(msg));
+  }
 
  private:
   Status(Code code, std::string msg) : code_(code), message_(std::move(msg)) {}

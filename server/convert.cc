@@ -45,12 +45,24 @@ Result<int64_t> ParseId(const std::string& text, char prefix, const std::string&
 std::string CaseId(int64_t id) { return "c-" + std::to_string(id); }
 std::string SweepId(int64_t id) { return "s-" + std::to_string(id); }
 
+namespace {
+
+// Clients get a scene's files by name, size and digest: the bytes (up to 32 MiB a case) only
+// go to the worker that runs it (WorkerService.Lease).
+void DropFileData(v1::CaseSpec* spec) {
+  if (!spec->has_scene()) return;
+  for (v1::SceneFile& f : *spec->mutable_scene()->mutable_files()) f.clear_data();
+}
+
+}  // namespace
+
 v1::Case ToProto(const CaseRecord& c) {
   v1::Case p;
   p.set_id(CaseId(c.id));
   if (c.sweep_id != 0) p.set_sweep_id(SweepId(c.sweep_id));
   ParseStored(c.spec, p.mutable_spec());
   p.mutable_spec()->DiscardUnknownFields();  // rows stored by an older demd may hold them
+  DropFileData(p.mutable_spec());
   p.set_state(static_cast<v1::JobState>(c.state));
   p.set_attempts(c.attempts);
   p.set_worker_id(c.worker_id);
@@ -71,6 +83,7 @@ v1::Sweep ToProto(const SweepRecord& s) {
   p.set_id(SweepId(s.id));
   ParseStored(s.spec, p.mutable_spec());
   p.mutable_spec()->DiscardUnknownFields();
+  DropFileData(p.mutable_spec()->mutable_base());
   p.set_total(s.counts[0]);
   p.set_queued(s.counts[1]);
   p.set_running(s.counts[2]);
@@ -87,6 +100,19 @@ v1::Sweep ToProto(const SweepRecord& s) {
     state = v1::JOB_STATE_RUNNING;
   }
   p.set_state(state);
+  return p;
+}
+
+v1::Case ListingView(const CaseRecord& c) {
+  v1::Case p = ToProto(c);
+  if (p.spec().has_scene()) p.mutable_spec()->mutable_scene()->clear_scene_json();
+  return p;
+}
+
+v1::Sweep ListingView(const SweepRecord& s) {
+  v1::Sweep p = ToProto(s);
+  if (p.spec().base().has_scene())
+    p.mutable_spec()->mutable_base()->mutable_scene()->clear_scene_json();
   return p;
 }
 

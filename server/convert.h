@@ -47,8 +47,14 @@ std::string CaseId(int64_t id);   // "c-17"
 std::string SweepId(int64_t id);  // "s-3"
 
 
+// A case or sweep as clients get it: a scene's files by name, size and digest (their bytes go
+// only to the worker that leases the case).
 v1::Case ToProto(const CaseRecord& c);
 v1::Sweep ToProto(const SweepRecord& s);
+// The same for listings and watch events, without a scene's text (up to 1 MiB a case; GetCase
+// and GetSweep have it).
+v1::Case ListingView(const CaseRecord& c);
+v1::Sweep ListingView(const SweepRecord& s);
 
 }  // namespace dem::server
 

@@ -38,6 +38,20 @@ NewCase ToNewCase(const v1::CaseSpec& spec) {
   return {spec.SerializeAsString(), spec.slope_deg(), spec.stone_pct(), spec.replicate()};
 }
 
+// Each attached file's size and SHA-256, as demd records them.
+void FillDigests(v1::SceneSpec* scene) {
+  for (v1::SceneFile& f : *scene->mutable_files()) {
+    Sha256 sha;
+    sha.Update(f.data().data(), f.data().size());
+    f.set_size_bytes(static_cast<int64_t>(f.data().size()));
+    f.set_sha256(sha.Hex());
+  }
+}
+
+std::string SceneName(const v1::SceneSpec& s) {
+  return s.name().empty() ? std::string("(unnamed)") : "\"" + s.name() + "\"";
+}
+
 // A key seen before must come with the request it came with then: a client that reuses one
 // for another case would otherwise be told that its case is queued while the earlier one
 // runs. The stored spec is compared as a message (a map's order on the wire is not fixed).
@@ -66,14 +80,24 @@ grpc::Status JobServiceImpl::SubmitCase(grpc::ServerContext* ctx,
   // them grew every case row (a 1 MiB sweep of 100 cases added 213 MB) until listings no
   // longer fit a reply.
   spec.DiscardUnknownFields();
-  spec.set_preset(PresetOrDefault(spec));
+  if (spec.has_scene()) {
+    FillDigests(spec.mutable_scene());
+  } else {
+    spec.set_preset(PresetOrDefault(spec));
+  }
   DEM_GRPC_ASSIGN(out, b_->store->AddCase(ToNewCase(spec), req->idempotency_key(), b_->now_ms()));
   DEM_GRPC_RETURN_IF_ERROR(
       ToGrpcStatus(SameAsBefore(spec, out, req->idempotency_key(), "case " + CaseId(out.id))));
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(out.id));
-  if (!out.existed) {
+  if (!out.existed && spec.has_scene()) {
+    spdlog::info("case {} queued: scene {} ({} bytes, {} files)", CaseId(out.id),
+                 SceneName(spec.scene()), spec.scene().scene_json().size(),
+                 spec.scene().files_size());
+  } else if (!out.existed) {
     spdlog::info("case {} queued: slope {} deg, stone {} %, replicate {}, preset {}", CaseId(out.id),
                  spec.slope_deg(), spec.stone_pct(), spec.replicate(), spec.preset());
+  }
+  if (!out.existed) {
     b_->hub->Notify(out.id, 0);
     b_->work.Notify();
   }
@@ -86,13 +110,36 @@ grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
                                          const v1::SubmitSweepRequest* req,
                                          v1::SubmitSweepResponse* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
-  DEM_GRPC_RETURN_IF_ERROR(ValidateSweep(req->spec(), "spec"));
+  const bool is_scene = req->spec().base().has_scene();
+  std::vector<scene::SceneVariant> variants;
+  if (is_scene) {
+    DEM_GRPC_ASSIGN(expanded, ExpandSceneSweep(req->spec(), "spec"));
+    variants = std::move(expanded);
+  } else {
+    DEM_GRPC_RETURN_IF_ERROR(ValidateSweep(req->spec(), "spec"));
+  }
   DEM_GRPC_RETURN_IF_ERROR(ValidateIdempotencyKey(req->idempotency_key()));
   v1::SweepSpec sweep = req->spec();
   sweep.DiscardUnknownFields();  // as SubmitCase: its cases are copies of the base
-  sweep.set_replicates(std::max(1, sweep.replicates()));
-  sweep.mutable_base()->set_preset(PresetOrDefault(sweep.base()));
   std::vector<NewCase> cases;
+  if (is_scene) {
+    // The files are kept once, with the sweep; each case holds its scene's text, the files'
+    // names and digests, and its values (Lease puts the files back).
+    FillDigests(sweep.mutable_base()->mutable_scene());
+    for (const scene::SceneVariant& v : variants) {
+      v1::CaseSpec c;
+      c.set_replicate(v.replicate);
+      v1::SceneSpec* s = c.mutable_scene();
+      *s = sweep.base().scene();
+      s->set_scene_json(v.text);
+      for (v1::SceneFile& f : *s->mutable_files()) f.clear_data();
+      for (const auto& [field, value] : v.values) (*s->mutable_values())[field] = value;
+      cases.push_back(ToNewCase(c));
+    }
+  } else {
+    sweep.set_replicates(std::max(1, sweep.replicates()));
+    sweep.mutable_base()->set_preset(PresetOrDefault(sweep.base()));
+  }
   for (double slope : sweep.slopes_deg()) {
     for (double stone : sweep.stone_pcts()) {
       for (int r = 0; r < sweep.replicates(); ++r) {
@@ -111,8 +158,9 @@ grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
       ToGrpcStatus(SameAsBefore(sweep, out, req->idempotency_key(), "sweep " + SweepId(out.id))));
   DEM_GRPC_ASSIGN(rec, b_->store->GetSweep(out.id));
   if (!out.existed) {
-    spdlog::info("sweep {} \"{}\" queued: {} cases ({} to {})", SweepId(out.id), sweep.name(),
-                 out.case_ids.size(), CaseId(out.case_ids.front()), CaseId(out.case_ids.back()));
+    spdlog::info("sweep {} \"{}\" queued: {} {}cases ({} to {})", SweepId(out.id), sweep.name(),
+                 out.case_ids.size(), is_scene ? "scene " : "", CaseId(out.case_ids.front()),
+                 CaseId(out.case_ids.back()));
     for (int64_t id : out.case_ids) b_->hub->Notify(id, out.id);
     b_->work.Notify();
   }
@@ -153,7 +201,7 @@ grpc::Status JobServiceImpl::ListCases(grpc::ServerContext* ctx, const v1::ListC
   DEM_GRPC_ASSIGN(after, PageAfter(req->page_token()));
   DEM_GRPC_ASSIGN(cases, b_->store->ListCases(f, after, limit + 1));
   for (size_t i = 0; i < cases.size() && static_cast<int>(i) < limit; ++i)
-    *resp->add_cases() = ToProto(cases[i]);
+    *resp->add_cases() = ListingView(cases[i]);
   if (static_cast<int>(cases.size()) > limit)
     resp->set_next_page_token(std::to_string(cases[limit - 1].id));
   return grpc::Status::OK;
@@ -167,7 +215,7 @@ grpc::Status JobServiceImpl::ListSweeps(grpc::ServerContext* ctx,
   DEM_GRPC_ASSIGN(after, PageAfter(req->page_token()));
   DEM_GRPC_ASSIGN(sweeps, b_->store->ListSweeps(after, limit + 1));
   for (size_t i = 0; i < sweeps.size() && static_cast<int>(i) < limit; ++i)
-    *resp->add_sweeps() = ToProto(sweeps[i]);
+    *resp->add_sweeps() = ListingView(sweeps[i]);
   if (static_cast<int>(sweeps.size()) > limit)
     resp->set_next_page_token(std::to_string(sweeps[limit - 1].id));
   return grpc::Status::OK;
@@ -186,13 +234,13 @@ grpc::Status JobServiceImpl::Watch(grpc::ServerContext* ctx, const v1::WatchRequ
     v1::Sweep sweep;
     if (is_sweep) {
       DEM_GRPC_ASSIGN(s, b_->store->GetSweep(sweep_id));
-      sweep = ToProto(s);
+      sweep = ListingView(s);
       *done = s.counts[1] + s.counts[2] == 0;
     }
     for (size_t i = 0; i < ids.size(); ++i) {
       DEM_GRPC_ASSIGN(c, b_->store->GetCase(ids[i]));
       v1::WatchEvent ev;
-      *ev.mutable_case_() = ToProto(c);
+      *ev.mutable_case_() = ListingView(c);
       if (is_sweep) *ev.mutable_sweep() = sweep;
       if (!is_sweep) *done = IsFinal(c.state);
       ev.set_done(*done && i + 1 == ids.size());
@@ -253,7 +301,10 @@ grpc::Status JobServiceImpl::GetSweepStats(grpc::ServerContext* ctx,
                                            v1::SweepStats* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kClient));
   DEM_GRPC_ASSIGN(id, ParseId(req->id(), 's', "id"));
-  DEM_GRPC_RETURN_IF_ERROR(b_->store->GetSweep(id).status());
+  DEM_GRPC_ASSIGN(sweep_rec, b_->store->GetSweep(id));
+  v1::SweepSpec sweep;
+  ParseStored(sweep_rec.spec, &sweep);
+  const bool is_scene = sweep.base().has_scene();
   DEM_GRPC_ASSIGN(cases, b_->store->ListCases({.sweep_id = id, .state = CaseState::kSucceeded},
                                               0, kMaxSweepCases));
   std::vector<analysis::CaseScalars> scalars;
@@ -261,18 +312,30 @@ grpc::Status JobServiceImpl::GetSweepStats(grpc::ServerContext* ctx,
     DEM_GRPC_ASSIGN(bytes, b_->store->GetResult(c.id));
     v1::DepositResult r;
     ParseStored(bytes, &r);
-    analysis::CaseScalars s{c.slope_deg, c.stone_pct, c.replicate, {}};
+    analysis::CaseScalars s{c.slope_deg, c.stone_pct, c.replicate, {}, {}};
     for (const auto& [k, v] : r.scalars()) s.values[k] = v;
+    if (is_scene) {
+      // The group: the values of the fields that are not replicates, in the sweep's order.
+      v1::CaseSpec spec;
+      ParseStored(c.spec, &spec);
+      for (const v1::SceneVary& f : sweep.vary()) {
+        if (f.replicates()) continue;
+        auto it = spec.scene().values().find(f.field());
+        s.labels.emplace_back(f.field(), it == spec.scene().values().end() ? "" : it->second);
+      }
+    }
     scalars.push_back(std::move(s));
   }
   resp->set_cases_used(static_cast<int>(scalars.size()));
   if (scalars.empty()) return grpc::Status::OK;
-  const analysis::SweepStats st = analysis::PaperSweepStats(scalars);
+  const analysis::SweepStats st =
+      is_scene ? analysis::LabelledSweepStats(scalars) : analysis::PaperSweepStats(scalars);
   for (const analysis::GroupStats& g : st.groups) {
     v1::GroupStats* p = resp->add_groups();
     p->set_slope_deg(g.slope_deg);
     p->set_stone_pct(g.stone_pct);
     p->set_replicates(g.replicates);
+    for (const auto& [field, value] : g.labels) (*p->mutable_values())[field] = value;
     for (const auto& [k, ms] : g.values) {
       (*p->mutable_mean())[k] = ms.mean;
       (*p->mutable_std())[k] = ms.std;

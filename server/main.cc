@@ -256,7 +256,8 @@ int main(int argc, char** argv) {
   if (!creds.ok()) return Die(creds.status().message(), 2);
   int port = 0;
   builder.AddListeningPort(flags.listen, *creds, &port);
-  builder.SetMaxReceiveMessageSize(16 << 20);
+  // A scene case carries up to 32 MiB of files and 1 MiB of text (worker/scene/scene_input.h).
+  builder.SetMaxReceiveMessageSize(48 << 20);
   builder.RegisterService(&jobs);
   builder.RegisterService(&workers);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();

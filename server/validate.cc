@@ -22,14 +22,16 @@ std::string PresetOrDefault(const v1::CaseSpec& c) {
 // The case's rules are the model's (scenario::CaseSpec::Validate), which the worker and
 // `dem-worker run` apply too: demd only reads the message into it.
 Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_coordinates) {
+  if (c.has_scene()) return ValidateSceneCase(c, path);
   const std::string p = path.empty() ? "" : path + ".";
   const Result<scenario::CaseSpec> spec = CaseFromProto(c, p);
   if (!spec.ok()) return spec.status();
   return check_coordinates ? spec->Validate(p) : spec->ValidateBase(p);
 }
 
-Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {
-  const std::string p = path.empty() ? "" : path + ".";
+namespace {
+
+Status CheckNameAndLabels(const v1::SweepSpec& s, const std::string& p) {
   if (s.name().size() > 200)
     return Status::InvalidArgument(p + "name is " + std::to_string(s.name().size()) +
                                    " characters long; at most 200 allowed");
@@ -41,6 +43,103 @@ Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {
       return Status::InvalidArgument(p + "labels[" + Shown(k) +
                                      "]: keys must be 1-100 characters, values at most 100");
   }
+  return Status::Ok();
+}
+
+// The attached files' paths and sizes, as scene::ValidateSceneInput takes them.
+std::vector<std::pair<std::string, int64_t>> FileList(const v1::SceneSpec& s) {
+  std::vector<std::pair<std::string, int64_t>> out;
+  for (const v1::SceneFile& f : s.files())
+    out.emplace_back(f.path(), static_cast<int64_t>(f.data().size()));
+  return out;
+}
+
+// A scene case's own fields: the flume's unset, the name's length; messages prefixed by `p`.
+Status CheckSceneCaseFields(const v1::CaseSpec& c, const std::string& p, bool values_allowed) {
+  auto flume_field = [&](const char* field) {
+    return Status::InvalidArgument(p + field + " is a flume case's; a scene case (" + p +
+                                   "scene set) leaves it unset");
+  };
+  if (c.slope_deg() != 0) return flume_field("slope_deg");
+  if (c.stone_pct() != 0) return flume_field("stone_pct");
+  if (c.has_seed()) return flume_field("seed");
+  if (!c.preset().empty()) return flume_field("preset");
+  if (c.has_overrides() && c.overrides().ByteSizeLong() > 0) return flume_field("overrides");
+  if (!values_allowed && c.replicate() != 0) return flume_field("replicate");
+  const v1::SceneSpec& s = c.scene();
+  if (s.name().size() > 200)
+    return Status::InvalidArgument(p + "scene.name is " + std::to_string(s.name().size()) +
+                                   " characters long; at most 200 allowed");
+  if (!values_allowed && !s.values().empty())
+    return Status::InvalidArgument(p + "scene.values is set by demd for a scene sweep's "
+                                       "cases; leave it empty");
+  if (s.scene_json().empty())
+    return Status::InvalidArgument(p + "scene.scene_json is empty: give the scene file's text");
+  return Status::Ok();
+}
+
+// A scene's own messages name its fields ("walls[0].stl"), the attachment rules name
+// "files[i].path": both under "<p>scene.".
+Status Prefixed(const Status& st, const std::string& p) {
+  if (st.ok()) return st;
+  const std::string& m = st.message();
+  // The parser's messages start with the source name, which is already the full path.
+  if (m.rfind(p + "scene.scene_json", 0) == 0) return st;
+  return Status::InvalidArgument(p + "scene." + m);
+}
+
+}  // namespace
+
+Status ValidateSceneCase(const v1::CaseSpec& c, const std::string& path, bool values_allowed) {
+  const std::string p = path.empty() ? "" : path + ".";
+  DEM_RETURN_IF_ERROR(CheckSceneCaseFields(c, p, values_allowed));
+  return Prefixed(
+      scene::ValidateSceneInput(c.scene().scene_json(), p + "scene.scene_json",
+                                FileList(c.scene()))
+          .status(),
+      p);
+}
+
+Result<std::vector<scene::SceneVariant>> ExpandSceneSweep(const v1::SweepSpec& s,
+                                                          const std::string& path) {
+  const std::string p = path.empty() ? "" : path + ".";
+  DEM_RETURN_IF_ERROR(CheckNameAndLabels(s, p));
+  auto flume_list = [&](const char* field) {
+    return Status::InvalidArgument(p + field + " is a flume sweep's; a scene sweep (" + p +
+                                   "base.scene set) gives its cases by " + p + "vary");
+  };
+  if (s.slopes_deg_size() > 0) return flume_list("slopes_deg");
+  if (s.stone_pcts_size() > 0) return flume_list("stone_pcts");
+  if (s.replicates() > 1)
+    return Status::InvalidArgument(p + "replicates is a flume sweep's; a scene sweep's "
+                                       "replicates are a vary entry with replicates = true");
+  DEM_RETURN_IF_ERROR(CheckSceneCaseFields(s.base(), p + "base.", false));
+  std::vector<scene::VaryField> vary;
+  for (int i = 0; i < s.vary_size(); ++i) {
+    scene::VaryField f;
+    f.field = s.vary(i).field();
+    f.values.assign(s.vary(i).values().begin(), s.vary(i).values().end());
+    f.replicates = s.vary(i).replicates();
+    vary.push_back(std::move(f));
+  }
+  Result<std::vector<scene::SceneVariant>> out = scene::ExpandSceneSweep(
+      s.base().scene().scene_json(), p + "base.scene.scene_json", vary,
+      FileList(s.base().scene()));
+  if (!out.ok()) {
+    const std::string& m = out.status().message();
+    if (m.rfind("vary", 0) == 0) return Status::InvalidArgument(p + m);
+    if (m.rfind("with ", 0) == 0) return Status::InvalidArgument(p + "vary: " + m);
+    return Prefixed(out.status(), p + "base.");
+  }
+  return out;
+}
+
+Status ValidateSweep(const v1::SweepSpec& s, const std::string& path) {
+  const std::string p = path.empty() ? "" : path + ".";
+  if (s.vary_size() > 0)
+    return Status::InvalidArgument(p + "vary is a scene sweep's; set " + p +
+                                   "base.scene for one");
+  DEM_RETURN_IF_ERROR(CheckNameAndLabels(s, p));
   auto check_list = [&](const auto& list, const std::string& field) -> Status {
     if (list.empty() || list.size() > kMaxListValues)
       return Status::InvalidArgument(p + field + " has " + std::to_string(list.size()) +

@@ -7,9 +7,11 @@
 #define DEMSVC_SERVER_VALIDATE_H_
 
 #include <string>
+#include <vector>
 
 #include "dem/v1/case.pb.h"
 #include "model/status.h"
+#include "worker/scene/scene_input.h"
 
 namespace dem::server {
 
@@ -18,9 +20,21 @@ inline constexpr int kMaxListValues = 64;
 inline constexpr int kMaxReplicates = 100;
 inline constexpr size_t kMaxKeyLength = 128;
 
-// `path` prefixes field names in messages ("spec", "spec.base").
+// `path` prefixes field names in messages ("spec", "spec.base"). A case with a scene is
+// checked by the scene's rules (ValidateSceneCase).
 Status ValidateCase(const v1::CaseSpec& c, const std::string& path, bool check_coordinates);
+// A sweep of flume cases (a scene sweep: ExpandSceneSweep).
 Status ValidateSweep(const v1::SweepSpec& s, const std::string& path);
+
+// A scene case (c.scene set): the flume's fields unset, the name's length, and the scene with
+// its files by the worker's own parser and the service's rules (scene::ValidateSceneInput).
+// `values_allowed`: a sweep's case, whose scene.values demd set.
+Status ValidateSceneCase(const v1::CaseSpec& c, const std::string& path,
+                         bool values_allowed = false);
+// A scene sweep (s.base.scene set): the flume's lists empty, each vary entry, and every
+// combination's scene (scene::ExpandSceneSweep), which it returns.
+Result<std::vector<scene::SceneVariant>> ExpandSceneSweep(const v1::SweepSpec& s,
+                                                          const std::string& path);
 Status ValidateIdempotencyKey(const std::string& key);
 
 // The preset's name with the default applied ("" -> scenario::kDefaultPreset).

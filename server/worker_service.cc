@@ -30,6 +30,27 @@ bool IsLowerHexDigest(const std::string& s) {
 
 }  // namespace
 
+// A scene sweep's cases hold their files by name and digest; the bytes are kept once, with
+// the sweep (JobServiceImpl::SubmitSweep).
+Status WorkerServiceImpl::AttachSweepFiles(const CaseRecord& c, v1::CaseSpec* spec) {
+  if (!spec->has_scene() || c.sweep_id == 0) return Status::Ok();
+  bool missing = false;
+  for (const v1::SceneFile& f : spec->scene().files()) missing |= f.data().empty() && f.size_bytes() > 0;
+  if (!missing) return Status::Ok();
+  Result<SweepRecord> sweep = b_->store->GetSweep(c.sweep_id);
+  if (!sweep.ok()) return sweep.status();
+  v1::SweepSpec s;
+  ParseStored(sweep->spec, &s);
+  for (v1::SceneFile& f : *spec->mutable_scene()->mutable_files()) {
+    for (const v1::SceneFile& g : s.base().scene().files())
+      if (g.path() == f.path() && g.sha256() == f.sha256()) f.set_data(g.data());
+    if (f.data().size() != static_cast<size_t>(f.size_bytes()))
+      return Status::Internal("case " + CaseId(c.id) + ": the file \"" + f.path() +
+                              "\" is not among its sweep's");
+  }
+  return Status::Ok();
+}
+
 grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseRequest* req,
                                       v1::LeaseResponse* resp) {
   DEM_GRPC_RETURN_IF_ERROR(b_->tokens->Authorize(*ctx, Role::kWorker));
@@ -59,6 +80,19 @@ grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseR
       resp->set_case_id(CaseId(c.id));
       resp->set_lease_id(c.lease_id);
       ParseStored(c.spec, resp->mutable_spec());
+      if (const Status files = AttachSweepFiles(c, resp->mutable_spec()); !files.ok()) {
+        // Only a damaged database gets here: the case cannot run anywhere, so it fails
+        // (rather than expiring and being leased again forever) and the next one is tried.
+        spdlog::error("{}", files.message());
+        DEM_GRPC_RETURN_IF_ERROR(b_->store
+                                     ->Fail(c.id, c.lease_id, files.message(),
+                                            JobStore::FailKind::kPermanent,
+                                            b_->options.max_attempts, b_->now_ms())
+                                     .status());
+        b_->hub->Notify(c.id, c.sweep_id);
+        resp->Clear();
+        continue;
+      }
       resp->set_deadline_unix_ms(c.deadline_ms);
       resp->set_attempt(c.attempts);
       spdlog::info("case {} running: leased to {} (attempt {})", CaseId(c.id), c.worker_id,
@@ -177,8 +211,13 @@ grpc::Status WorkerServiceImpl::Complete(grpc::ServerContext* ctx, const v1::Com
   DEM_GRPC_RETURN_IF_ERROR(
       b_->store->Complete(id, req->lease_id(), result.SerializeAsString(), b_->now_ms()));
   DEM_GRPC_ASSIGN(rec, b_->store->GetCase(id));
-  spdlog::info("case {} succeeded on {} (attempt {}): runout {:.3f} m, stop {}", CaseId(id),
-               rec.worker_id, rec.attempts, req->result().runout_m(), req->result().stop_reason());
+  if (result.scalars().count("runout_m") > 0) {
+    spdlog::info("case {} succeeded on {} (attempt {}): runout {:.3f} m, stop {}", CaseId(id),
+                 rec.worker_id, rec.attempts, result.runout_m(), result.stop_reason());
+  } else {  // a scene case
+    spdlog::info("case {} succeeded on {} (attempt {}): stop {}", CaseId(id), rec.worker_id,
+                 rec.attempts, result.stop_reason());
+  }
   b_->hub->Notify(id, rec.sweep_id);
   return grpc::Status::OK;
 }

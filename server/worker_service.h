@@ -35,6 +35,7 @@ class WorkerServiceImpl final : public v1::WorkerService::Service {
                              v1::FinishedCasesReply* resp) override;
 
  private:
+  Status AttachSweepFiles(const CaseRecord& c, v1::CaseSpec* spec);
   Backend* b_;
 };
 

@@ -63,7 +63,7 @@ foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:D
               service_test:ShutdownTest api_test:PythonClientTest api_test:BadRequestTest
               api_test:AuthTest api_test:TlsTest api_test:ConcurrencyTest
               report_test:ReportTest hostile_test:HostileTest
-              python_client_test:PythonLibraryTest)
+              python_client_test:PythonLibraryTest scene_test:SceneServiceTest)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 file)
   list(GET parts 1 cls)

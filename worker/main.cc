@@ -25,6 +25,7 @@
 #include "worker/scenario/sweep_report.h"
 #include "worker/scene/runner.h"
 #include "worker/scene/scene.h"
+#include "worker/scene/scene_result.h"
 #include "worker/scene/scene_builder.h"
 #include "worker/serve/serve_command.h"
 
@@ -222,17 +223,8 @@ int RunCommand(const std::vector<std::string>& args) {
   ro.cancelled = [] { return g_interrupted != 0; };
   ro.resume_interval_s = f.resume_every;
   ro.resume = !f.fresh;
-  // The imported blocks' files are part of what the run is: another packing, another run.
-  std::string key_text = text.str();
-  for (const dem::scene::InsertionBlock& b : scene->insertion) {
-    if (!b.imported()) continue;
-    std::ifstream in(b.file, std::ios::binary);
-    std::ostringstream bytes;
-    bytes << in.rdbuf();
-    key_text += "\nfile " + b.file + " " + std::to_string(std::hash<std::string>{}(bytes.str()));
-  }
-  ro.resume_key = "scene " + std::to_string(std::hash<std::string>{}(key_text)) + " engine " +
-                  dem::scenario::EngineVersion();
+  // The files the scene names are part of what the run is: another packing, another run.
+  ro.resume_key = dem::scene::SceneResumeKey(text.str(), *scene, dem::scenario::EngineVersion());
   dem::Result<dem::scene::RunSummary> summary = dem::scene::RunScene(*scene, &*built, ro);
   if (!summary.ok()) {
     std::fprintf(stderr, "dem-worker: %s\n", summary.status().message().c_str());

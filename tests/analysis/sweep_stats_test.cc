@@ -132,3 +132,34 @@ TEST(ForcePdfTest, UniformValuesGiveAFlatDensityThatIntegratesToOne) {
 
 }  // namespace
 }  // namespace dem::analysis
+
+namespace dem::analysis {
+namespace {
+
+// A scene sweep's groups: the cases with the same labels pooled, in the order of their first
+// case, each scalar's mean and sample standard deviation; no fits.
+TEST(LabelledSweepStatsTest, CasesWithTheSameLabelsArePooled) {
+  auto scene_case = [](const std::string& mu, double v) {
+    CaseScalars c;
+    c.labels = {{"default_interaction.sliding_friction", mu}};
+    c.values["peak_N"] = v;
+    return c;
+  };
+  const std::vector<CaseScalars> cases = {scene_case("0.5", 2), scene_case("0.3", 10),
+                                          scene_case("0.5", 4), scene_case("0.3", 14),
+                                          scene_case("0.5", 6)};
+  const SweepStats st = LabelledSweepStats(cases);
+  ASSERT_EQ(st.groups.size(), 2u);
+  EXPECT_EQ(st.groups[0].labels[0].second, "0.5");
+  EXPECT_EQ(st.groups[0].replicates, 3);
+  EXPECT_DOUBLE_EQ(st.groups[0].values.at("peak_N").mean, 4.0);
+  EXPECT_DOUBLE_EQ(st.groups[0].values.at("peak_N").std, 2.0);
+  EXPECT_EQ(st.groups[1].labels[0].second, "0.3");
+  EXPECT_DOUBLE_EQ(st.groups[1].values.at("peak_N").mean, 12.0);
+  EXPECT_DOUBLE_EQ(st.groups[1].values.at("peak_N").std, std::sqrt(8.0));
+  EXPECT_TRUE(st.quadratic.empty());
+  EXPECT_TRUE(st.trends.empty());
+}
+
+}  // namespace
+}  // namespace dem::analysis

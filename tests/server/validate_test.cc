@@ -179,3 +179,122 @@ TEST(TokenTableTest, AFileWithNoTokensIsRefused) {
 
 }  // namespace
 }  // namespace dem::server
+
+namespace dem::server {
+namespace {
+
+constexpr char kSceneText[] = R"({
+  "materials": [{"name": "m", "density": 2500, "shear_modulus": 1e6, "poisson_ratio": 0.25}],
+  "templates": [{"name": "ball", "material": "m", "sphere": {"radius": 0.004}}],
+  "walls": [{"name": "chute", "type": "mesh", "material": "m", "stl": "chute.stl"}],
+  "insertion": [{"template": "ball", "count": 10, "seed": 3,
+                 "region": {"lo": [0, 0, 0.1], "hi": [0.1, 0.1, 0.2]}}],
+  "stages": {"run": {"time": 0.1}}
+})";
+
+v1::CaseSpec SceneCase() {
+  v1::CaseSpec c;
+  c.mutable_scene()->set_scene_json(kSceneText);
+  v1::SceneFile* f = c.mutable_scene()->add_files();
+  f->set_path("chute.stl");
+  f->set_data("solid x\nendsolid x\n");
+  return c;
+}
+
+// A scene case is checked by the scene's rules, with every message under spec.scene, and may
+// not carry the flume's fields.
+TEST(ValidateSceneTest, SceneCasesAreCheckedByTheSceneParserAndNamed) {
+  EXPECT_TRUE(ValidateCase(SceneCase(), "spec", true).ok());
+  v1::CaseSpec c = SceneCase();
+  c.set_slope_deg(45);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.slope_deg is a flume case's");
+  c = SceneCase();
+  c.set_preset("tiny");
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.preset");
+  c = SceneCase();
+  c.mutable_overrides()->set_restitution(0.5);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.overrides");
+  c = SceneCase();
+  c.set_seed(3);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.seed");
+  c = SceneCase();
+  (*c.mutable_scene()->mutable_values())["x"] = "1";
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.scene.values is set by demd");
+  c = SceneCase();
+  c.mutable_scene()->clear_scene_json();
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.scene.scene_json is empty");
+  c = SceneCase();
+  c.mutable_scene()->set_name(std::string(201, 'n'));
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.scene.name is 201 characters");
+  // The scene's own fields, by the worker's parser.
+  c = SceneCase();
+  std::string text = kSceneText;
+  text.replace(text.find("\"count\": 10"), 11, "\"count\": 0");
+  c.mutable_scene()->set_scene_json(text);
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.scene.scene_json: insertion[0].count");
+  // The attachments.
+  c = SceneCase();
+  c.mutable_scene()->mutable_files(0)->set_path("../chute.stl");
+  ExpectNamed(ValidateCase(c, "spec", true), "spec.scene.files[0].path = \"../chute.stl\"");
+  c = SceneCase();
+  c.mutable_scene()->clear_files();
+  ExpectNamed(ValidateCase(c, "spec", true),
+              "spec.scene.scene_json: walls[0].stl names \"chute.stl\", which is not attached");
+}
+
+TEST(ValidateSceneTest, SceneSweepsExpandToEveryCombination) {
+  v1::SweepSpec s;
+  *s.mutable_base() = SceneCase();
+  v1::SceneVary* v = s.add_vary();
+  v->set_field("insertion[0].count");
+  v->add_values("5");
+  v->add_values("7");
+  v = s.add_vary();
+  v->set_field("insertion[0].seed");
+  v->add_values("1");
+  v->add_values("2");
+  v->add_values("3");
+  v->set_replicates(true);
+  Result<std::vector<scene::SceneVariant>> cases = ExpandSceneSweep(s, "spec");
+  ASSERT_TRUE(cases.ok()) << cases.status().message();
+  ASSERT_EQ(cases->size(), 6u);
+  EXPECT_EQ((*cases)[4].replicate, 1);
+  EXPECT_EQ((*cases)[4].values[0].second, "7");
+  // A flume sweep's lists, a bad value, a field that does not fit: each named.
+  v1::SweepSpec bad = s;
+  bad.add_slopes_deg(45);
+  EXPECT_NE(ExpandSceneSweep(bad, "spec").status().message().find("spec.slopes_deg is a flume"),
+            std::string::npos);
+  bad = s;
+  bad.set_replicates(3);
+  EXPECT_NE(ExpandSceneSweep(bad, "spec").status().message().find("spec.replicates"),
+            std::string::npos);
+  bad = s;
+  bad.mutable_vary(0)->set_values(1, "-7");
+  const std::string m = ExpandSceneSweep(bad, "spec").status().message();
+  EXPECT_NE(m.find("spec.vary: with insertion[0].count = -7, insertion[0].seed = 1:"),
+            std::string::npos) << m;
+  bad = s;
+  bad.mutable_vary(1)->set_field("insertion[4].seed");
+  EXPECT_NE(ExpandSceneSweep(bad, "spec").status().message().find("spec.vary[1].field"),
+            std::string::npos);
+  bad = s;
+  bad.mutable_vary(1)->set_values(0, "[1,");
+  EXPECT_NE(ExpandSceneSweep(bad, "spec").status().message().find("spec.vary[1].values[0]"),
+            std::string::npos) << ExpandSceneSweep(bad, "spec").status().message();
+  bad = s;
+  bad.mutable_base()->mutable_scene()->mutable_files(0)->set_path("other.stl");
+  EXPECT_NE(ExpandSceneSweep(bad, "spec").status().message().find("spec.base.scene."),
+            std::string::npos) << ExpandSceneSweep(bad, "spec").status().message();
+  // A flume sweep may not carry vary.
+  v1::SweepSpec flume;
+  flume.add_slopes_deg(45);
+  flume.add_stone_pcts(30);
+  flume.mutable_base()->set_preset("tiny");
+  EXPECT_TRUE(ValidateSweep(flume, "spec").ok());
+  *flume.add_vary() = s.vary(0);
+  ExpectNamed(ValidateSweep(flume, "spec"), "spec.vary is a scene sweep's");
+}
+
+}  // namespace
+}  // namespace dem::server

@@ -47,6 +47,45 @@ std::string ClassifyTrend(const std::vector<double>& mean) {
   return "no clear trend";
 }
 
+namespace {
+
+// The replicate mean and standard deviation of every scalar any member has.
+GroupStats Pool(const std::vector<const CaseScalars*>& members) {
+  GroupStats g;
+  g.replicates = static_cast<int>(members.size());
+  std::set<std::string> names;
+  for (const CaseScalars* c : members)
+    for (const auto& [name, v] : c->values) names.insert(name);
+  for (const std::string& name : names) {
+    std::vector<double> v;
+    for (const CaseScalars* c : members) {
+      auto it = c->values.find(name);
+      if (it != c->values.end()) v.push_back(it->second);
+    }
+    g.values[name] = MeanAndStd(v);
+  }
+  return g;
+}
+
+}  // namespace
+
+SweepStats LabelledSweepStats(const std::vector<CaseScalars>& cases) {
+  SweepStats out;
+  std::vector<std::vector<const CaseScalars*>> groups;
+  std::map<std::vector<std::pair<std::string, std::string>>, size_t> index;
+  for (const CaseScalars& c : cases) {
+    auto [it, added] = index.emplace(c.labels, groups.size());
+    if (added) groups.emplace_back();
+    groups[it->second].push_back(&c);
+  }
+  for (const std::vector<const CaseScalars*>& members : groups) {
+    GroupStats g = Pool(members);
+    g.labels = members.front()->labels;
+    out.groups.push_back(std::move(g));
+  }
+  return out;
+}
+
 SweepStats ComputeSweepStats(const std::vector<CaseScalars>& cases,
                              const std::vector<std::string>& fit_scalars,
                              const std::vector<std::string>& trend_scalars) {
@@ -62,21 +101,9 @@ SweepStats ComputeSweepStats(const std::vector<CaseScalars>& cases,
   std::map<std::pair<double, double>, const GroupStats*> index;
   out.groups.reserve(by_group.size());
   for (const auto& [key, members] : by_group) {
-    GroupStats g;
+    GroupStats g = Pool(members);
     g.slope_deg = key.first;
     g.stone_pct = key.second;
-    g.replicates = static_cast<int>(members.size());
-    std::set<std::string> names;
-    for (const CaseScalars* c : members)
-      for (const auto& [name, v] : c->values) names.insert(name);
-    for (const std::string& name : names) {
-      std::vector<double> v;
-      for (const CaseScalars* c : members) {
-        auto it = c->values.find(name);
-        if (it != c->values.end()) v.push_back(it->second);
-      }
-      g.values[name] = MeanAndStd(v);
-    }
     out.groups.push_back(std::move(g));
   }
   for (const GroupStats& g : out.groups) index[{g.slope_deg, g.stone_pct}] = &g;

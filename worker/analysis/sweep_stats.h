@@ -19,13 +19,17 @@ struct CaseScalars {
   double stone_pct = 0;
   int replicate = 0;
   std::map<std::string, double> values;
+  // A scene sweep's case: the values of its varied fields that are not replicates (field,
+  // value), which name its group.
+  std::vector<std::pair<std::string, std::string>> labels;
 };
 
-// Replicate statistics of one (slope, stone content) group.
+// Replicate statistics of one (slope, stone content) group, or of one scene sweep's labels.
 struct GroupStats {
   double slope_deg = 0, stone_pct = 0;
   int replicates = 0;
   std::map<std::string, MeanStd> values;
+  std::vector<std::pair<std::string, std::string>> labels;
 };
 
 struct QuadraticTrend {
@@ -61,6 +65,10 @@ const std::vector<std::string>& PaperScalars();
 // A sweep's statistics in the paper's terms: quadratic fits of the static angles (eqs. 20-21)
 // and Table 4's trend rows. The worker's sweep-stats and demd's GetSweepStats both use this.
 SweepStats PaperSweepStats(const std::vector<CaseScalars>& cases);
+
+// A scene sweep's statistics: the cases with the same labels pooled, one group each, in the
+// order of each group's first case; no fits or trends (the fields are the user's own).
+SweepStats LabelledSweepStats(const std::vector<CaseScalars>& cases);
 
 // Classifies a sequence of means (ordered by the variable) as Trend::direction describes.
 std::string ClassifyTrend(const std::vector<double>& mean);

@@ -26,6 +26,10 @@
 #include "model/case_proto.h"
 #include "proto/client_credentials.h"
 #include "worker/scenario/case_runner.h"
+#include "worker/scenario/result_files.h"
+#include "worker/scene/scene_builder.h"
+#include "worker/scene/scene_input.h"
+#include "worker/scene/scene_result.h"
 #include "worker/serve/result_proto.h"
 
 namespace dem::serve {
@@ -113,18 +117,18 @@ bool AuthError(const grpc::Status& s) {
          s.error_code() == grpc::StatusCode::PERMISSION_DENIED;
 }
 
-// RunCase with any exception turned into a failure of the case, so that a case the checks
-// missed fails with its cause recorded instead of taking the worker down on every lease (a
-// std::length_error from a count past every limit did, and the case then ended as "lease
-// expired"). Running out of memory and system errors (files, threads) may be the worker's
-// trouble (Internal: the case is retried within its attempts); anything else is the case's
-// (InvalidArgument: it fails for good). An exception inside one of the engine's OpenMP
+// `run` (a case or a scene) with any exception turned into a failure of the case, so that a
+// case the checks missed fails with its cause recorded instead of taking the worker down on
+// every lease (a std::length_error from a count past every limit did, and the case then ended
+// as "lease expired"). Running out of memory and system errors (files, threads) may be the
+// worker's trouble (Internal: the case is retried within its attempts); anything else is the
+// case's (InvalidArgument: it fails for good). An exception inside one of the engine's OpenMP
 // regions cannot reach here: it still terminates the worker (out of memory while building a
 // neighbour list, say).
-Result<scenario::CaseResult> RunCaseCatching(const scenario::CaseSpec& spec,
-                                             const scenario::CaseRunOptions& ro) {
+template <class T>
+Result<T> Catching(const std::function<Result<T>()>& run) {
   try {
-    return scenario::RunCase(spec, ro);
+    return run();
   } catch (const std::bad_alloc&) {
     return Status::Internal("out of memory while running the case");
   } catch (const std::system_error& e) {  // files, threads, streams: the worker's machine
@@ -133,6 +137,16 @@ Result<scenario::CaseResult> RunCaseCatching(const scenario::CaseSpec& spec,
     return Status::InvalidArgument(std::string("the case could not be run: ") + e.what());
   }
 }
+
+// How one attempt at a case ended: an error, stopped part way (a cancel or a hand-back), or a
+// result to deliver.
+struct Attempt {
+  Status status = Status::Ok();
+  bool interrupted = false;
+  long resumed_at_step = -1;
+  v1::DepositResult result;
+  std::string done;  // for the log line: "runout 1.234 m (at_rest)"
+};
 
 class Agent {
  public:
@@ -157,12 +171,20 @@ class Agent {
   grpc::Status WithRetry(const std::function<grpc::Status()>& call, const char* what);
   void RunLeased(const v1::LeaseResponse& lease);
   fs::path CaseFolder(const v1::LeaseResponse& lease) const;
-  Result<scenario::CaseResult> RunWithProgress(const scenario::CaseSpec& spec,
-                                               const fs::path& dir);
+  fs::path InputFolder(const v1::LeaseResponse& lease) const {
+    return fs::path(o_.work_dir) / "inputs" / lease.case_id();
+  }
+  Attempt RunFlume(const v1::LeaseResponse& lease, const fs::path& dir);
+  Attempt RunSceneCase(const v1::LeaseResponse& lease, const fs::path& dir);
+  Result<scene::RunSummary> RunScene(const v1::LeaseResponse& lease, const fs::path& dir,
+                                     Attempt* a);
+  // The progress callback of both kinds of case: stage caps in s of simulated time.
+  void OnProgress(const scene::RunProgress& p, double settle_cap, double total_cap,
+                  Clock::time_point started);
   void EndAttempt(const v1::LeaseResponse& lease, const std::string& reason, bool permanent,
                   bool handback);
-  void Deliver(const v1::LeaseResponse& lease, const scenario::CaseSpec& spec,
-               const scenario::CaseResult& r, const fs::path& dir, double wall_s);
+  void Deliver(const v1::LeaseResponse& lease, const v1::DepositResult& result,
+               const std::string& done, const fs::path& dir, double wall_s);
   bool DropFinished(const std::vector<std::string>& held);  // false: ask again soon
   void Heartbeat(const v1::LeaseResponse& lease);
   grpc::Status Upload(const v1::LeaseResponse& lease, const fs::path& dir);
@@ -327,9 +349,30 @@ fs::path Agent::CaseFolder(const v1::LeaseResponse& lease) const {
   return dir;
 }
 
-// Runs the case in `dir`, keeping progress_ up to date for the heartbeat.
-Result<scenario::CaseResult> Agent::RunWithProgress(const scenario::CaseSpec& spec,
-                                                    const fs::path& dir) {
+void Agent::OnProgress(const scene::RunProgress& p, double settle_cap, double total_cap,
+                       Clock::time_point started) {
+  const bool run = p.stage == Phase::kRunning;
+  const double done = run ? settle_cap + p.time : p.time;
+  std::lock_guard<std::mutex> lock(mu_);
+  progress_.set_phase(Name(p.stage));
+  progress_.set_step(p.step);
+  progress_.set_sim_time_s(p.time);
+  progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
+  progress_.set_kinetic_energy_j(p.kinetic_energy);
+  progress_.set_percent(total_cap > 0 ? std::min(100.0, 100.0 * done / total_cap) : 0.0);
+  progress_.set_eta_s(p.sim_per_wall > 0 ? (total_cap - done) / p.sim_per_wall : -1);
+}
+
+// Runs the flume case in `dir`, keeping progress_ up to date for the heartbeat.
+Attempt Agent::RunFlume(const v1::LeaseResponse& lease, const fs::path& dir) {
+  Attempt a;
+  // A case this build cannot read (an override of a newer release) fails for good, saying why.
+  const Result<scenario::CaseSpec> read = CaseFromProto(lease.spec(), "spec.");
+  if (!read.ok()) {
+    a.status = read.status();
+    return a;
+  }
+  const scenario::CaseSpec& spec = *read;
   Result<scenario::FlumeParams> params = spec.Params();
   const double total_cap =
       params.ok() ? params->settle_max_time_s + params->max_run_time_s : 1.0;
@@ -341,16 +384,7 @@ Result<scenario::CaseResult> Agent::RunWithProgress(const scenario::CaseSpec& sp
   ro.progress = nullptr;
   ro.cancelled = [&] { return cancel_ || lost_ || Stopping(); };
   ro.on_progress = [&](const scene::RunProgress& p) {
-    const bool run = p.stage == Phase::kRunning;
-    const double done = run ? settle_cap + p.time : p.time;
-    std::lock_guard<std::mutex> lock(mu_);
-    progress_.set_phase(Name(p.stage));
-    progress_.set_step(p.step);
-    progress_.set_sim_time_s(p.time);
-    progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
-    progress_.set_kinetic_energy_j(p.kinetic_energy);
-    progress_.set_percent(std::min(100.0, 100.0 * done / total_cap));
-    progress_.set_eta_s(p.sim_per_wall > 0 ? (total_cap - done) / p.sim_per_wall : -1);
+    OnProgress(p, settle_cap, total_cap, started);
   };
   ro.resume_interval_s = o_.resume_every_s;
   ro.resume = true;
@@ -359,7 +393,105 @@ Result<scenario::CaseResult> Agent::RunWithProgress(const scenario::CaseSpec& sp
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
   };
-  return RunCaseCatching(spec, ro);
+  const Result<scenario::CaseResult> r = Catching<scenario::CaseResult>(
+      [&] { return scenario::RunCase(spec, ro); });
+  if (!r.ok()) {
+    a.status = r.status();
+    return a;
+  }
+  a.resumed_at_step = r->resumed_at_step;
+  a.interrupted = r->stop_reason == StopReason::kInterrupted;
+  a.result = ToProto(spec, *r);
+  char done[96];
+  std::snprintf(done, sizeof done, "runout %.3f m (%s)", r->scalars.at("runout_m"),
+                Name(r->stop_reason));
+  a.done = done;
+  return a;
+}
+
+// Writes the scene and its files under the case's input folder, builds and runs it in `dir`.
+Result<scene::RunSummary> Agent::RunScene(const v1::LeaseResponse& lease, const fs::path& dir,
+                                          Attempt* a) {
+  const v1::SceneSpec& sp = lease.spec().scene();
+  // demd's own rules again: a forged or damaged lease must not make this worker write outside
+  // its folder.
+  std::vector<std::pair<std::string, int64_t>> sizes;
+  for (const v1::SceneFile& f : sp.files())
+    sizes.emplace_back(f.path(), static_cast<int64_t>(f.data().size()));
+  Result<scene::Scene> checked =
+      scene::ValidateSceneInput(sp.scene_json(), "scene.json", sizes);
+  if (!checked.ok()) return checked.status();
+  const fs::path in = InputFolder(lease);
+  std::error_code ec;
+  fs::remove_all(in, ec);
+  auto write = [&](const fs::path& path, const std::string& bytes) -> Status {
+    std::error_code dir_ec;
+    fs::create_directories(path.parent_path(), dir_ec);
+    std::ofstream out(path, std::ios::binary | std::ios::trunc);
+    out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    out.close();
+    if (!out) return Status::Internal("cannot write " + path.string() + ": " + std::strerror(errno));
+    return Status::Ok();
+  };
+  DEM_RETURN_IF_ERROR(write(in / "scene.json", sp.scene_json()));
+  for (const v1::SceneFile& f : sp.files()) DEM_RETURN_IF_ERROR(write(in / f.path(), f.data()));
+  // The scene as it ran, among the case's files.
+  DEM_RETURN_IF_ERROR(write(dir / "scene.json", sp.scene_json()));
+  Result<scene::Scene> sc = scene::ParseScene(sp.scene_json(), "scene.json", in.string() + "/");
+  if (!sc.ok()) return sc.status();
+  const auto started = Clock::now();
+  auto cancelled = [&] { return cancel_ || lost_ || Stopping(); };
+  Result<scene::BuiltScene> built =
+      scene::BuildSimulation(*sc, {.threads = o_.threads}, cancelled);
+  if (!built.ok()) {
+    if (built.status().code() != Status::Code::kCancelled) return built.status();
+    a->interrupted = true;  // stopped while building: nothing to keep
+    return scene::RunSummary{};
+  }
+  const double settle_cap = sc->settle.enabled ? sc->settle.max_time : 0.0;
+  const double run_cap = std::isfinite(sc->run.time) ? sc->run.time : sc->run.max_time;
+  scene::RunnerOptions ro;
+  ro.out_dir = dir.string();
+  ro.progress = nullptr;
+  ro.cancelled = cancelled;
+  ro.on_progress = [&](const scene::RunProgress& p) {
+    OnProgress(p, settle_cap, settle_cap + run_cap, started);
+  };
+  ro.resume_interval_s = o_.resume_every_s;
+  ro.resume = true;
+  ro.resume_key_must_match = false;
+  ro.resume_key = scene::SceneResumeKey(sp.scene_json(), *sc, scenario::EngineVersion());
+  Result<scene::RunSummary> summary = scene::RunScene(*sc, &*built, ro);
+  if (!summary.ok()) return summary.status();
+  a->interrupted = summary->stop_reason == StopReason::kInterrupted;
+  a->resumed_at_step = summary->resumed_at_step;
+  a->result.set_stop_reason(Name(summary->stop_reason));
+  if (summary->settle_reason != SettleReason::kNone)
+    a->result.set_settle_reason(Name(summary->settle_reason));
+  for (const scene::SceneScalar& v : scene::SceneScalars(*sc, *summary)) {
+    (*a->result.mutable_scalars())[v.name] = v.value;
+    (*a->result.mutable_definitions())[v.name] = v.definition;
+  }
+  a->result.set_engine_version(scenario::EngineVersion());
+  char done[128];
+  std::snprintf(done, sizeof done, "scene, %ld steps, %.4g s of run stage (%s)", summary->steps,
+                summary->simulated_time, Name(summary->stop_reason));
+  a->done = done;
+  return summary;
+}
+
+Attempt Agent::RunSceneCase(const v1::LeaseResponse& lease, const fs::path& dir) {
+  Attempt a;
+  const Result<scene::RunSummary> r =
+      Catching<scene::RunSummary>([&] { return RunScene(lease, dir, &a); });
+  if (!r.ok()) {
+    // The files by the names the user gave them, not this worker's folder for them.
+    std::string m = r.status().message();
+    const std::string in = InputFolder(lease).string() + "/";
+    for (size_t at; (at = m.find(in)) != std::string::npos;) m.erase(at, in.size());
+    a.status = r.status().WithMessage(m);
+  }
+  return a;
 }
 
 // Tells demd the attempt ended without a result: failed (`permanent`: the case is bad), a
@@ -385,8 +517,8 @@ void Agent::EndAttempt(const v1::LeaseResponse& lease, const std::string& reason
 }
 
 // Uploads the files and completes the case with its result; a failed delivery ends the attempt.
-void Agent::Deliver(const v1::LeaseResponse& lease, const scenario::CaseSpec& spec,
-                    const scenario::CaseResult& r, const fs::path& dir, double wall_s) {
+void Agent::Deliver(const v1::LeaseResponse& lease, const v1::DepositResult& result,
+                    const std::string& done, const fs::path& dir, double wall_s) {
   grpc::Status s = Upload(lease, dir);
   if (s.ok()) {
     s = WithRetry(
@@ -396,15 +528,14 @@ void Agent::Deliver(const v1::LeaseResponse& lease, const scenario::CaseSpec& sp
           v1::CompleteRequest req;
           req.set_case_id(lease.case_id());
           req.set_lease_id(lease.lease_id());
-          *req.mutable_result() = ToProto(spec, r);
+          *req.mutable_result() = result;
           v1::CompleteReply reply;
           return stub_->Complete(&ctx, req, &reply);
         },
         "complete");
   }
   if (s.ok()) {
-    spdlog::info("case {} done in {:.1f} s: runout {:.3f} m ({})", lease.case_id(), wall_s,
-                 r.scalars.at("runout_m"), Name(r.stop_reason));
+    spdlog::info("case {} done in {:.1f} s: {}", lease.case_id(), wall_s, done);
   } else if (s.error_code() == grpc::StatusCode::FAILED_PRECONDITION) {
     spdlog::warn("case {}: {}; result dropped", lease.case_id(), s.error_message());
   } else {
@@ -415,12 +546,20 @@ void Agent::Deliver(const v1::LeaseResponse& lease, const scenario::CaseSpec& sp
 }
 
 void Agent::RunLeased(const v1::LeaseResponse& lease) {
-  // A case this build cannot read (an override of a newer release) fails for good, saying why.
-  const Result<scenario::CaseSpec> read = CaseFromProto(lease.spec(), "spec.");
-  const scenario::CaseSpec spec = read.ok() ? *read : scenario::CaseSpec{};
-  spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
-               lease.case_id(), lease.attempt(), spec.slope_deg, spec.stone_pct, spec.replicate,
-               spec.preset);
+  const bool is_scene = lease.spec().has_scene();
+  if (is_scene) {
+    const v1::SceneSpec& sp = lease.spec().scene();
+    std::string values;
+    for (const auto& [field, value] : sp.values())
+      values += (values.empty() ? ", " : " ") + field + "=" + value.substr(0, 40);
+    spdlog::info("case {} (attempt {}): scene \"{}\", {} attached files{}", lease.case_id(),
+                 lease.attempt(), sp.name().substr(0, 80), sp.files_size(), values);
+  } else {
+    const v1::CaseSpec& spec = lease.spec();
+    spdlog::info("case {} (attempt {}): slope {} deg, stone {} %, replicate {}, preset {}",
+                 lease.case_id(), lease.attempt(), spec.slope_deg(), spec.stone_pct(),
+                 spec.replicate(), spec.preset().empty() ? "(default)" : spec.preset());
+  }
   const fs::path dir = CaseFolder(lease);
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -433,24 +572,23 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   std::thread heartbeat([&] { Heartbeat(lease); });
 
   const auto started = Clock::now();
-  const Result<scenario::CaseResult> r =
-      read.ok() ? RunWithProgress(spec, dir) : Result<scenario::CaseResult>(read.status());
-  if (r.ok() && r->resumed_at_step >= 0)
+  const Attempt r = is_scene ? RunSceneCase(lease, dir) : RunFlume(lease, dir);
+  if (r.status.ok() && r.resumed_at_step >= 0)
     spdlog::info("case {}: carried on from the resume point at step {}", lease.case_id(),
-                 r->resumed_at_step);
+                 r.resumed_at_step);
   {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_phase(Name(Phase::kUploading));
     progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());
   }
   // Stopped part way: by the user (cancel_) or because this worker is stopping (a hand-back).
-  const bool interrupted = r.ok() && r->stop_reason == StopReason::kInterrupted;
+  const bool interrupted = r.status.ok() && r.interrupted;
   if (lost_) {
     // Another worker owns the case now; nothing of ours may count.
-  } else if (!r.ok()) {
-    spdlog::error("case {} failed: {}", lease.case_id(), r.status().message());
-    EndAttempt(lease, r.status().message(),
-               r.status().code() == Status::Code::kInvalidArgument, false);
+  } else if (!r.status.ok()) {
+    spdlog::error("case {} failed: {}", lease.case_id(), r.status.message());
+    EndAttempt(lease, r.status.message(), r.status.code() == Status::Code::kInvalidArgument,
+               false);
   } else if (interrupted && cancel_) {
     spdlog::info("case {}: stopped on request", lease.case_id());
     EndAttempt(lease, "cancelled", false, false);
@@ -458,7 +596,7 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
     spdlog::info("case {}: handing it back (worker stopping)", lease.case_id());
     EndAttempt(lease, "worker " + id_ + " stopped; handed back", false, /*handback=*/true);
   } else {
-    Deliver(lease, spec, *r, dir,
+    Deliver(lease, r.result, r.done, dir,
             std::chrono::duration<double>(Clock::now() - started).count());
   }
   {
@@ -467,10 +605,12 @@ void Agent::RunLeased(const v1::LeaseResponse& lease) {
   }
   cv_.notify_all();
   heartbeat.join();
-  // Handed back while stopping: keep the resume point for when this worker comes back.
+  // Handed back while stopping: keep the resume point for when this worker comes back. (A
+  // scene's inputs are written afresh at every lease.)
   const bool handed_back = interrupted && !cancel_ && !lost_;
   std::error_code ec;
   if (!handed_back || o_.resume_every_s <= 0) fs::remove_all(dir, ec);
+  fs::remove_all(InputFolder(lease), ec);
 }
 
 // A case folder left by a crash or a hand-back whose case then finished elsewhere (another
@@ -533,7 +673,7 @@ int Agent::Run() {
     return 2;
   }
   grpc::ChannelArguments args;
-  args.SetMaxReceiveMessageSize(16 << 20);
+  args.SetMaxReceiveMessageSize(48 << 20);  // a scene case's lease holds up to 33 MiB
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 2000);
   stub_ = v1::WorkerService::NewStub(grpc::CreateCustomChannel(o_.server, creds, args));
   spdlog::info("worker {} serving demd at {} ({} threads per case)", id_, o_.server, o_.threads);

@@ -1,7 +1,9 @@
-// The worker's service loop (`dem-worker serve`): lease a case from demd, run it with the flume
-// case runner, stream progress about once a second (each report renews the lease; a reply can
-// ask it to stop), upload the case's files and complete it; then lease the next. When demd is
-// unreachable it retries with backoff (0.5 s doubling to 10 s) and keeps a running case going.
+// The worker's service loop (`dem-worker serve`): lease a case from demd, run it (a flume case
+// with the flume's case runner; a scene case, its scene and files written under
+// <work>/inputs/c-N/, with the scene runner), stream progress about once a second (each
+// report renews the lease; a reply can ask it to stop), upload the case's files and complete
+// it; then lease the next. When demd is unreachable it retries with backoff (0.5 s doubling
+// to 10 s) and keeps a running case going.
 //
 // Stop (SIGTERM): a running case is stopped and handed back (Fail, not permanent) so that
 // another worker takes it; then the loop returns.

@@ -10,6 +10,6 @@ The message and stub modules (dem.v1.*_pb2) are generated from proto/ at build t
 build folder's python/ directory, beside a copy of this package: put that directory on
 PYTHONPATH. See docs/python-client.md.
 """
-from .client import Client, DemError, JOB_STATES
+from .client import Client, DemError, JOB_STATES, named_files
 
 __all__ = ["Client", "DemError", "JOB_STATES"]

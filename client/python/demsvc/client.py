@@ -6,6 +6,7 @@ Messages become dicts of their field names; enums become lower-case words (a cas
 None; an `optional` number that is not set is left out (a case's "overrides" holds only the
 parameters it sets).
 """
+import json
 import os
 import time
 
@@ -97,6 +98,51 @@ def _case_spec(slope_deg, stone_pct, preset, replicate, seed, overrides):
     return spec
 
 
+def _scene_spec(scene, files, name):
+    """A SceneSpec from a scene file's path (or its text, when it starts with '{') and the
+    files it names: `files` ({path: bytes}) or else read from beside the scene file."""
+    base = None
+    if scene.lstrip().startswith("{"):
+        text = scene
+    else:
+        with open(scene, encoding="utf-8") as f:
+            text = f.read()
+        base = os.path.dirname(os.path.abspath(scene))
+        name = name or os.path.basename(scene)
+    spec = case_pb2.SceneSpec(name=name or "", scene_json=text)
+    if files is None:
+        files = {}
+        for path in named_files(text):
+            if base is None:
+                raise ValueError("the scene names %r: pass files={path: bytes} with its text"
+                                 % path)
+            with open(os.path.join(base, path), "rb") as f:
+                files[path] = f.read()
+    for path, data in files.items():
+        spec.files.add(path=path, data=bytes(data))
+    return spec
+
+
+def named_files(scene_text):
+    """The files a scene names, as written in it (walls' "stl" of mesh walls, insertion blocks'
+    "file"): what submit_scene sends along. A text that is not JSON names none (demd then says
+    what is wrong with it)."""
+    try:
+        doc = json.loads(scene_text)
+    except ValueError:
+        return []
+    out = []
+    if not isinstance(doc, dict):
+        return out
+    for w in doc.get("walls") or []:
+        if isinstance(w, dict) and w.get("type") == "mesh" and isinstance(w.get("stl"), str):
+            out.append(w["stl"])
+    for b in doc.get("insertion") or []:
+        if isinstance(b, dict) and isinstance(b.get("file"), str):
+            out.append(b["file"])
+    return list(dict.fromkeys(out))
+
+
 class Client:
     """A connection to demd.
 
@@ -173,6 +219,36 @@ class Client:
                                   base=_case_spec(0, 0, preset, 0, seed, overrides))
         for k, v in (labels or {}).items():
             spec.labels[k] = v
+        r = self._call("SubmitSweep", job_service_pb2.SubmitSweepRequest(
+            spec=spec, idempotency_key=idempotency_key))
+        return {"sweep": to_dict(r.sweep), "case_ids": list(r.case_ids), "existed": r.existed}
+
+    def submit_scene(self, scene, files=None, name="", idempotency_key=""):
+        """Queues a scene of your own (docs/scene-format.md) as one case. `scene`: the scene
+        file's path, or its JSON text. `files`: {path: bytes} of every file it names (meshes,
+        imported packings), by the paths it names them by; by default they are read from
+        beside the scene file. demd checks the scene with the worker's own parser and names
+        the bad field. Returns {"case": {...}, "existed": bool}; the result's "scalars" are the
+        run's figures (steps, times, wall loads, what sinks removed, ...)."""
+        spec = case_pb2.CaseSpec(scene=_scene_spec(scene, files, name))
+        r = self._call("SubmitCase", job_service_pb2.SubmitCaseRequest(
+            spec=spec, idempotency_key=idempotency_key))
+        return {"case": to_dict(r.case), "existed": r.existed}
+
+    def submit_scene_sweep(self, scene, vary, replicates=None, files=None, name="",
+                           idempotency_key=""):
+        """Queues a scene once per combination of values of named fields, as one sweep.
+        `vary`: {field path: [values]}, e.g. {"default_interaction.sliding_friction": [0.3,
+        0.5]}; `replicates`: the same for fields whose values are replicates (e.g.
+        {"insertion[0].seed": [1, 2, 3]}), which the statistics pool over. Values are any JSON
+        value (sent as json.dumps). Returns {"sweep": {...}, "case_ids": [...], "existed"}."""
+        spec = case_pb2.SweepSpec(name=name, base=case_pb2.CaseSpec(
+            scene=_scene_spec(scene, files, name)))
+        spec.name = spec.base.scene.name
+        for table, rep in ((vary or {}, False), (replicates or {}, True)):
+            for field, values in table.items():
+                spec.vary.add(field=field, values=[json.dumps(v) for v in values],
+                              replicates=rep)
         r = self._call("SubmitSweep", job_service_pb2.SubmitSweepRequest(
             spec=spec, idempotency_key=idempotency_key))
         return {"sweep": to_dict(r.sweep), "case_ids": list(r.case_ids), "existed": r.existed}
