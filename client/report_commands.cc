@@ -20,6 +20,8 @@ const char kReportUsage[] =
     "stone content and slope, the static angle with its quadratic fits and R^2, the trend\n"
     "table, plan views of the outlines, per case the mass arrival, bands with L_c, energies,\n"
     "contact forces and force PDFs, and the specification, seed and engine of every case.\n"
+    "A scene sweep (demctl submit-scene --vary): every scalar's replicate mean +- std per\n"
+    "group, each against the numeric varied fields, the cases and the scene.\n"
     "\n"
     "connection: --server, --token, --tls-ca (or DEMCTL_SERVER, DEMCTL_TOKEN, DEMCTL_TLS_CA)\n";
 
@@ -108,7 +110,8 @@ int Report(const std::vector<std::string>& argv) {
         req.set_id(k.id());
         s = c.jobs->GetCaseResult(c.Context().get(), req, &cb.result);
         if (!s.ok()) return RpcError("report " + k.id(), s, c);
-        if (k.spec().replicate() == 0) cb.force_pdf_csv = Download(c, k.id(), "force_pdf.csv");
+        if (k.spec().replicate() == 0 && !k.spec().has_scene())
+          cb.force_pdf_csv = Download(c, k.id(), "force_pdf.csv");
       }
       b.cases.push_back(std::move(cb));
     }
@@ -143,6 +146,13 @@ int Plot(const std::vector<std::string>& argv) {
   v1::CaseResult r;
   const grpc::Status s = c.jobs->GetCaseResult(c.Context().get(), req, &r);
   if (!s.ok()) return RpcError("plot " + id, s, c);
+  if (r.case_().spec().has_scene()) {
+    std::fprintf(stderr,
+                 "demctl: plot: %s is a scene case; these figures are the flume's. Its files "
+                 "(timeseries.csv, snapshots.pvd for ParaView, ...): demctl fetch %s --out DIR\n",
+                 id.c_str(), id.c_str());
+    return kUsage;
+  }
   std::string svg;
   if (what == "outline") svg = report::OutlineFigure({&r}, "Deposit outline, " + id);
   if (what == "mass") svg = report::MassFigure(r);

@@ -4,7 +4,9 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <cstdio>
 #include <map>
 #include <set>
@@ -58,9 +60,158 @@ window.addEventListener('load', function () {
 });
 )js";
 
+bool ParsesAsNumber(const std::string& s, double* v) {
+  char* end = nullptr;
+  *v = std::strtod(s.c_str(), &end);
+  return !s.empty() && end != nullptr && *end == '\0' && std::isfinite(*v);
+}
+
 }  // namespace
 
+std::string SceneSweepReportHtml(const SweepBundle& b) {
+  const v1::Sweep& sw = b.sweep;
+  const v1::SweepStats& st = b.stats;
+  std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+                  "<meta name=\"viewport\" content=\"width=device-width\"><title>";
+  const std::string title =
+      "Scene sweep " + sw.id() + (sw.spec().name().empty() ? "" : ": " + sw.spec().name());
+  h += XmlEscape(title) + "</title><style>" + kStyle + "</style></head><body>";
+  h += "<h1>" + XmlEscape(title) + "</h1>";
+  std::vector<std::string> fields, replicate_fields;
+  for (const v1::SceneVary& v : sw.spec().vary())
+    (v.replicates() ? replicate_fields : fields).push_back(v.field());
+  auto list = [](const std::vector<std::string>& v) {
+    std::string out;
+    for (const std::string& f : v) out += (out.empty() ? "" : ", ") + ("<code>" + XmlEscape(f) + "</code>");
+    return out.empty() ? std::string("none") : out;
+  };
+  h += "<p class=\"note\">" + std::to_string(sw.total()) + " cases (" +
+       std::to_string(sw.succeeded()) + " succeeded, " + std::to_string(sw.failed()) +
+       " failed, " + std::to_string(sw.cancelled()) + " cancelled) of the scene <code>" +
+       XmlEscape(sw.spec().base().scene().name()) + "</code>; varied: " + list(fields) +
+       "; replicates over: " + list(replicate_fields) + ". From demd at " + XmlEscape(b.server) +
+       ", " + XmlEscape(b.generated_at) + ". Scalars: docs/scenes-service.md.</p>";
+
+  // Every scalar's replicate mean ± standard deviation, one column per group.
+  std::set<std::string> names;
+  for (const v1::GroupStats& g : st.groups())
+    for (const auto& [k, v] : g.mean()) names.insert(k);
+  auto group_label = [&](const v1::GroupStats& g) {
+    std::string out;
+    for (const std::string& f : fields) {
+      auto it = g.values().find(f);
+      out += (out.empty() ? "" : ", ") + f + " = " + (it == g.values().end() ? "?" : it->second);
+    }
+    return out.empty() ? std::string("all cases") : out;
+  };
+  h += "<h2>Results (replicate mean ± standard deviation)</h2><table><tr><th class=\"l\">"
+       "scalar</th>";
+  for (const v1::GroupStats& g : st.groups())
+    h += "<th>" + XmlEscape(group_label(g)) + " (n = " + std::to_string(g.replicates()) +
+         ")</th>";
+  h += "</tr>";
+  for (const std::string& k : names) {
+    h += "<tr><td class=\"l\">" + XmlEscape(k) + "</td>";
+    for (const v1::GroupStats& g : st.groups()) h += "<td>" + MeanStd(g, k, "%.4g") + "</td>";
+    h += "</tr>";
+  }
+  h += "</table>";
+
+  // Each scalar that differs between groups against each numeric field, one series per value
+  // of the other fields, error bars the replicates' spread.
+  std::string figures;
+  for (const std::string& f : fields) {
+    bool numeric = true;
+    for (const v1::GroupStats& g : st.groups()) {
+      double v;
+      auto it = g.values().find(f);
+      numeric &= it != g.values().end() && ParsesAsNumber(it->second, &v);
+    }
+    if (!numeric || st.groups_size() < 2) continue;
+    for (const std::string& k : names) {
+      std::set<double> means;
+      for (const v1::GroupStats& g : st.groups())
+        if (auto m = g.mean().find(k); m != g.mean().end()) means.insert(m->second);
+      // The same in every group: nothing to plot; wall time: the machine's, not the scene's.
+      if (means.size() < 2 || k == "wall_time_s") continue;
+      std::map<std::string, Series> series;  // by the other fields' values
+      for (const v1::GroupStats& g : st.groups()) {
+        std::string others;
+        for (const std::string& o : fields) {
+          if (o == f) continue;
+          auto it = g.values().find(o);
+          others += (others.empty() ? "" : ", ") + o + " = " +
+                    (it == g.values().end() ? "?" : it->second);
+        }
+        Series& se = series.emplace(others, Series(others.empty() ? k : others)).first->second;
+        double x;
+        ParsesAsNumber(g.values().at(f), &x);
+        auto m = g.mean().find(k), sd = g.std().find(k);
+        se.x.push_back(x);
+        se.y.push_back(m == g.mean().end() ? std::nan("") : m->second);
+        se.err.push_back(sd == g.std().end() || g.replicates() < 2 ? std::nan("") : sd->second);
+      }
+      SvgChart chart(k + " against " + f, f, k);
+      for (auto& [label, se] : series) {
+        // Along x in order.
+        std::vector<size_t> order(se.x.size());
+        for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+        std::sort(order.begin(), order.end(), [&](size_t a, size_t c) { return se.x[a] < se.x[c]; });
+        Series sorted(se.label);
+        for (size_t i : order) {
+          sorted.x.push_back(se.x[i]);
+          sorted.y.push_back(se.y[i]);
+          sorted.err.push_back(se.err[i]);
+        }
+        chart.Add(sorted);
+      }
+      figures += "<div>" + chart.Render() + "</div>";
+    }
+  }
+  if (!figures.empty())
+    h += "<h2>Against the varied fields</h2><p class=\"note\">Error bars: the replicates' "
+         "standard deviation. Scalars equal in every group are left out.</p><div "
+         "class=\"grid\">" + figures + "</div>";
+
+  h += "<h2>Cases</h2><table><tr><th class=\"l\">case</th><th>rep.</th>";
+  for (const v1::SceneVary& v : sw.spec().vary()) h += "<th class=\"l\">" + XmlEscape(v.field()) + "</th>";
+  h += "<th class=\"l\">state</th><th class=\"l\">stop</th><th class=\"l\">engine</th></tr>";
+  for (const CaseBundle& c : b.cases) {
+    const v1::CaseResult& r = c.result;
+    const v1::CaseSpec& s = r.case_().spec();
+    h += "<tr><td class=\"l\">" + XmlEscape(r.case_().id()) + "</td><td>" +
+         std::to_string(s.replicate()) + "</td>";
+    for (const v1::SceneVary& v : sw.spec().vary()) {
+      auto it = s.scene().values().find(v.field());
+      h += "<td class=\"l\">" + XmlEscape(it == s.scene().values().end() ? "" : it->second) + "</td>";
+    }
+    h += "<td class=\"l\">" + XmlEscape(r.has_result() ? "succeeded" : r.case_().error()) +
+         "</td><td class=\"l\">" + XmlEscape(r.result().stop_reason()) + "</td><td class=\"l\">" +
+         XmlEscape(r.result().engine_version()) + "</td></tr>";
+  }
+  h += "</table>";
+
+  const v1::SceneSpec& scene = sw.spec().base().scene();
+  h += "<h2>Reproducing every number</h2><p class=\"note\">Each case is this scene with its "
+       "fields set as in the table above (its files hold <code>scene.json</code> as it ran); "
+       "offline: <code>dem-worker run scene.json --out DIR</code> beside the files below, one "
+       "thread, gives the same numbers.</p>";
+  if (scene.files_size() > 0) {
+    h += "<table><tr><th class=\"l\">file</th><th>bytes</th><th class=\"l\">SHA-256</th></tr>";
+    for (const v1::SceneFile& f : scene.files())
+      h += "<tr><td class=\"l\">" + XmlEscape(f.path()) + "</td><td>" +
+           std::to_string(f.size_bytes()) + "</td><td class=\"l\"><code>" +
+           XmlEscape(f.sha256()) + "</code></td></tr>";
+    h += "</table>";
+  }
+  h += "<pre>" + XmlEscape(scene.scene_json()) + "</pre>";
+  h += "<pre id=\"render-check\">charts: not checked (scripts off)</pre><script>" +
+       std::string(kRenderCheck) + "</script></body></html>\n";
+  return h;
+}
+
 std::string SweepReportHtml(const SweepBundle& b) {
+  if (b.sweep.spec().base().has_scene()) return SceneSweepReportHtml(b);
   const v1::Sweep& sw = b.sweep;
   std::string h = "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
                   "<meta name=\"viewport\" content=\"width=device-width\"><title>";

@@ -25,7 +25,12 @@ struct SweepBundle {
   std::string generated_at;  // ISO 8601
 };
 
+// The paper's report for a flume sweep; for a scene sweep, SceneSweepReportHtml.
 std::string SweepReportHtml(const SweepBundle& b);
+// A scene sweep: every scalar's replicate mean ± std per group, each scalar that differs
+// between groups against each numeric varied field (error bars), the cases with their values,
+// the scene and its files' digests.
+std::string SceneSweepReportHtml(const SweepBundle& b);
 
 }  // namespace dem::report
 

@@ -177,6 +177,15 @@ class SceneServiceTest(ServiceCase):
         csv = s.demctl("results", sid, "--csv").stdout.splitlines()
         self.assertEqual(len(csv), 5)
         self.assertIn("default_interaction.sliding_friction", csv[0])
+        rep = s.demctl("report", sid, "--out", os.path.join(s.dir, "report"))
+        self.assertEqual(rep.returncode, 0, rep.stderr)
+        with open(os.path.join(s.dir, "report", "report.html")) as f:
+            html = f.read()
+        self.assertIn("Scene sweep " + sid, html)
+        self.assertIn("default_interaction.sliding_friction = 0.8 (n = 2)", html)
+        self.assertIn("final_kinetic_energy_J against default_interaction.sliding_friction",
+                      html)
+        self.assertNotIn("runout", html)  # not the flume's report
         # The mesh was stored once, with the sweep: each case holds its name and digest.
         for c in cases:
             self.assertEqual(c["case"]["spec"]["scene"]["files"][0]["data"], "")
