@@ -17,6 +17,7 @@
 #include "worker/engine/simulation.h"
 #include "worker/engine/snapshot.h"
 #include "worker/engine/wall.h"
+#include "worker/engine/wall_search.h"
 
 namespace dem {
 
@@ -195,6 +196,7 @@ class Engine {
   // page faults included, was 50 of the 225 ms of a 452k-sphere build).
   NeighborList spare_pairs, spare_wall_pairs;
   SphereListScratch list_scratch;  // BuildSphereList's grids and buffers, reused
+  WallGridCache wall_grid_cache;   // BuildWallList's grid while the walls stand still
   std::vector<int> wall_rows;  // spheres with a non-empty wall_pairs row, ascending
   std::vector<Vec3> x_at_build;
   std::vector<double> build_r;  // radii in sphere order, scratch of Rebuild

@@ -108,7 +108,7 @@ void Engine::Rebuild() {
   }
   std::swap(spare_wall_pairs, wall_pairs);
   BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
-                spare_wall_pairs, &wall_pairs);
+                spare_wall_pairs, &wall_pairs, &wall_grid_cache);
 
   wall_offset_at_build = wall_offset;
   ++builds;

@@ -59,24 +59,40 @@ void Bounds(const WallPrimitive& p, Vec3 off, Vec3* lo, Vec3* hi) {
 void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, double skin,
                    const std::vector<WallPrimitive>& prims, const std::vector<Vec3>& wall_offset,
                    const std::vector<uint8_t>& wall_active, int threads, bool with_rolling,
-                   const NeighborList& old, NeighborList* out) {
+                   const NeighborList& old, NeighborList* out, WallGridCache* cache) {
   const int n = static_cast<int>(x.size());
-  std::vector<int> always;  // primitives every sphere tests
-  std::vector<int> finite;
-  for (size_t p = 0; p < prims.size(); ++p) {
-    if (!wall_active[prims[p].wall]) continue;
-    if (prims[p].kind == PrimitiveKind::kPlane) {
-      always.push_back(static_cast<int>(p));
-    } else {
-      finite.push_back(static_cast<int>(p));
-    }
-  }
   double r_max = 0;
   for (double v : r) r_max = std::max(r_max, v);
   const double reach_max = r_max + skin;
-  const bool use_grid = finite.size() > kGridThreshold;
-  if (!use_grid) always.insert(always.end(), finite.begin(), finite.end());
-  std::sort(always.begin(), always.end());
+  WallGridCache local;
+  WallGridCache& c = cache != nullptr ? *cache : local;
+  bool same_offsets = c.wall_offset.size() == wall_offset.size();
+  for (size_t w = 0; same_offsets && w < wall_offset.size(); ++w)
+    same_offsets = c.wall_offset[w].x == wall_offset[w].x && c.wall_offset[w].y == wall_offset[w].y &&
+                   c.wall_offset[w].z == wall_offset[w].z;
+  const bool reuse = c.valid && c.num_prims == prims.size() && c.reach_max == reach_max &&
+                     same_offsets && c.wall_active == wall_active;
+  if (!reuse) {
+    c = WallGridCache{};
+    c.num_prims = prims.size();
+    c.reach_max = reach_max;
+    c.wall_offset = wall_offset;
+    c.wall_active = wall_active;
+    for (size_t p = 0; p < prims.size(); ++p) {
+      if (!wall_active[prims[p].wall]) continue;
+      if (prims[p].kind == PrimitiveKind::kPlane) {
+        c.always.push_back(static_cast<int>(p));
+      } else {
+        c.finite.push_back(static_cast<int>(p));
+      }
+    }
+    c.use_grid = c.finite.size() > kGridThreshold;
+    if (!c.use_grid) c.always.insert(c.always.end(), c.finite.begin(), c.finite.end());
+    std::sort(c.always.begin(), c.always.end());
+  }
+  const std::vector<int>& always = c.always;
+  const std::vector<int>& finite = c.finite;
+  const bool use_grid = c.use_grid;
   // Each tested-by-all finite primitive's bounding box grown by the largest reach: a sphere
   // outside it cannot be within reach, and six comparisons are far cheaper than the closest
   // point (the flume's box walls, chute and plate were 25 % of a rebuild of 452k spheres).
@@ -100,8 +116,8 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
   // diagonal of it, so a sphere in that cell within reach of the primitive always finds it.
   const double h = std::max(2.0 * reach_max, 1e-9);
   const double inv_h = 1.0 / h;
-  std::unordered_map<uint64_t, std::vector<int>> grid;
-  if (use_grid) {
+  std::unordered_map<uint64_t, std::vector<int>>& grid = c.grid;
+  if (use_grid && !reuse) {
     const double pad = reach_max + 0.5 * std::sqrt(3.0) * h;
     for (int p : finite) {
       const Vec3 off = wall_offset[prims[p].wall];
@@ -150,6 +166,7 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
       mine.insert(mine.end(), row.begin(), row.end());
     }
   }
+  c.valid = true;
   AssembleList(part, counts, with_rolling, old, out);
 }
 

@@ -8,6 +8,7 @@
 #define DEMSVC_WORKER_ENGINE_WALL_SEARCH_H_
 
 #include <cstdint>
+#include <unordered_map>
 #include <vector>
 
 #include "worker/engine/neighbor_list.h"
@@ -15,10 +16,25 @@
 
 namespace dem {
 
+// The grid of finite primitives of the last build, kept while the walls stand still: it
+// depends only on the primitives, the walls' offsets and active flags and the largest reach
+// (a terrain of 14,400 triangles rebinned at every build was 70 % of a run's step time).
+struct WallGridCache {
+  bool valid = false;
+  size_t num_prims = 0;
+  double reach_max = 0;
+  std::vector<Vec3> wall_offset;
+  std::vector<uint8_t> wall_active;
+  std::vector<int> always, finite;
+  bool use_grid = false;
+  std::unordered_map<uint64_t, std::vector<int>> grid;
+};
+
+// `cache` (optional) is reused when it matches this build's walls and reach.
 void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, double skin,
                    const std::vector<WallPrimitive>& prims, const std::vector<Vec3>& wall_offset,
                    const std::vector<uint8_t>& wall_active, int threads, bool with_rolling,
-                   const NeighborList& old, NeighborList* out);
+                   const NeighborList& old, NeighborList* out, WallGridCache* cache = nullptr);
 
 }  // namespace dem
 
