@@ -43,6 +43,7 @@ find_package(spdlog REQUIRED)
 find_package(SQLite3 REQUIRED)          # CMake's module: SQLite::SQLite3
 find_package(Protobuf REQUIRED)         # CMake's module (Debian ships no protobuf config)
 find_package(gRPC CONFIG REQUIRED)
+find_package(GDAL CONFIG REQUIRED)       # Debian's libgdal-dev: terrain rasters, GIS outputs
 if(DEMSVC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   find_package(benchmark REQUIRED)

@@ -27,7 +27,7 @@ FROM ${BASE}
 ENV DEBIAN_FRONTEND=noninteractive
 RUN apt-get update -qq \
  && apt-get install -y -qq --no-install-recommends libgrpc++1.51 libgrpc29 libprotobuf32 \
-      libsqlite3-0 libspdlog1.10 libfmt9 libgomp1 libssl3 ca-certificates \
+      libsqlite3-0 libspdlog1.10 libfmt9 libgomp1 libssl3 libgdal32 ca-certificates \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --user-group --home-dir /var/lib/demd --create-home dem
 COPY --from=build /build/server/demd /build/worker/dem-worker /build/client/demctl /usr/local/bin/

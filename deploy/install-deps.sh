@@ -9,7 +9,7 @@ pkgs=(build-essential cmake ninja-build pkg-config
       libeigen3-dev libspdlog-dev libfmt-dev libsqlite3-dev sqlite3
       libgtest-dev libgmock-dev googletest libbenchmark-dev libomp-dev python3
       python3-grpcio python3-protobuf python3-yaml yamllint openssl chromium
-      clang-14 libclang-rt-14-dev)
+      clang-14 libclang-rt-14-dev libgdal-dev python3-gdal)
 if [ "${1:-}" = "--with-peers" ]; then pkgs+=(liggghts openmpi-bin); fi
 missing=()
 for p in "${pkgs[@]}"; do

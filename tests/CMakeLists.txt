@@ -11,7 +11,7 @@ gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 file(GLOB SCENE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*_test.cc)
 if(SCENE_TEST_SOURCES AND TARGET dem_scene)
   add_executable(scene_tests ${SCENE_TEST_SOURCES})
-  target_link_libraries(scene_tests PRIVATE dem_scene GTest::gtest_main)
+  target_link_libraries(scene_tests PRIVATE dem_scene GDAL::GDAL GTest::gtest_main)
   target_compile_definitions(scene_tests PRIVATE DEMSVC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   gtest_discover_tests(scene_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endif()
@@ -63,7 +63,8 @@ foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:D
               service_test:ShutdownTest api_test:PythonClientTest api_test:BadRequestTest
               api_test:AuthTest api_test:TlsTest api_test:ConcurrencyTest
               report_test:ReportTest hostile_test:HostileTest
-              python_client_test:PythonLibraryTest scene_test:SceneServiceTest)
+              python_client_test:PythonLibraryTest scene_test:SceneServiceTest
+              terrain_test:TerrainTest)
   string(REPLACE ":" ";" parts ${entry})
   list(GET parts 0 file)
   list(GET parts 1 cls)

@@ -29,11 +29,16 @@ set(DEM_SCENE_FORMAT_SOURCES
 add_library(dem_scene_format STATIC ${DEM_SCENE_FORMAT_SOURCES})
 target_link_libraries(dem_scene_format PUBLIC dem_model Eigen3::Eigen)
 
-# Scene building and the offline runner (JSON scenes); engine-only.
+# Terrain: DEMs read with GDAL, release polygons with OGR, GeoTIFF and GeoJSON outputs.
+file(GLOB DEM_TERRAIN_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/terrain/*.cc)
+add_library(dem_terrain STATIC ${DEM_TERRAIN_SOURCES})
+target_link_libraries(dem_terrain PUBLIC dem_engine GDAL::GDAL)
+
+# Scene building and the offline runner (JSON scenes); engine-only (and GDAL for terrain).
 file(GLOB DEM_SCENE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/scene/*.cc)
 list(REMOVE_ITEM DEM_SCENE_SOURCES ${DEM_SCENE_FORMAT_SOURCES})
 add_library(dem_scene STATIC ${DEM_SCENE_SOURCES})
-target_link_libraries(dem_scene PUBLIC dem_scene_format dem_engine)
+target_link_libraries(dem_scene PUBLIC dem_scene_format dem_engine dem_terrain)
 
 # Sweep statistics and least-squares fits: plain numbers in, plain numbers out (Eigen only).
 # demd links this one to answer GetSweepStats without linking the engine.

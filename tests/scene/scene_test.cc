@@ -96,7 +96,7 @@ TEST(SceneTest, BadScenesGiveOneLineErrorsNamingFieldAndRange) {
       {"\"sphere\": {\"radius\": 0.002}", "\"sphere\": {\"radius\": 0}",
        "templates[0].sphere.radius: must be > 0 m, got 0"},
       {"\"type\": \"plane\"", "\"type\": \"cylinder\"",
-       "walls[0].type: unknown wall type \"cylinder\" (allowed: plane, rectangle, box, mesh)"},
+       "walls[0].type: unknown wall type \"cylinder\" (allowed: plane, rectangle, box, mesh, terrain)"},
       {"\"hi\": [0.05, 0.05, 0.1],", "\"hi\": [0.05, 0.05, -0.1],",
        "walls[1].hi[2]: must be > lo[2] (0 m), got -0.1"},
       {"{\"time\": 0.1, \"offset\"", "{\"time\": 0, \"offset\"",

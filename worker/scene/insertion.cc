@@ -50,6 +50,33 @@ BodyPlacer::BodyPlacer(std::vector<WallPrimitive> walls, double max_bounding_rad
     wall_lo_.push_back(lo);
     wall_hi_.push_back(hi);
   }
+  // Many primitives (a terrain's or an STL's triangles): a grid of them, cells as large as
+  // the typical primitive, so that a body meets the few near it instead of every one.
+  std::vector<double> extents;
+  for (size_t w = 0; w < walls_.size(); ++w)
+    if (walls_[w].kind != PrimitiveKind::kPlane)
+      extents.push_back((wall_hi_[w] - wall_lo_[w]).maxCoeff());
+  if (extents.size() <= 64) return;
+  std::nth_element(extents.begin(), extents.begin() + extents.size() / 2, extents.end());
+  wall_cell_ = std::max(cell_, extents[extents.size() / 2]);
+  wall_stamp_.assign(walls_.size(), 0);
+  for (size_t w = 0; w < walls_.size(); ++w) {
+    if (walls_[w].kind == PrimitiveKind::kPlane) {
+      wall_linear_.push_back(static_cast<int>(w));
+      continue;
+    }
+    const Eigen::Vector3d lo = (wall_lo_[w] / wall_cell_).array().floor();
+    const Eigen::Vector3d hi = (wall_hi_[w] / wall_cell_).array().floor();
+    const Eigen::Vector3d span = hi - lo + Eigen::Vector3d::Ones();
+    if (!(span.prod() <= 512)) {  // a large rectangle, a long sliver: tested every time
+      wall_linear_.push_back(static_cast<int>(w));
+      continue;
+    }
+    for (int64_t i = static_cast<int64_t>(lo.x()); i <= static_cast<int64_t>(hi.x()); ++i)
+      for (int64_t j = static_cast<int64_t>(lo.y()); j <= static_cast<int64_t>(hi.y()); ++j)
+        for (int64_t k = static_cast<int64_t>(lo.z()); k <= static_cast<int64_t>(hi.z()); ++k)
+          wall_grid_[Key(i, j, k)].push_back(static_cast<int>(w));
+  }
 }
 
 BodyPlacer::Cell BodyPlacer::CellOf(const Eigen::Vector3d& x) const {
@@ -88,30 +115,60 @@ bool BodyPlacer::ClearOfBodiesAt(const Eigen::Vector3d& x, double radius, double
   return true;
 }
 
+bool BodyPlacer::ClearOfWall(size_t w, const std::vector<Eigen::Vector3d>& centers,
+                             const std::vector<double>& radii, double bounding_radius,
+                             const Eigen::Vector3d& com, double gap) const {
+  const WallPrimitive& p = walls_[w];
+  if (p.kind != PrimitiveKind::kPlane) {
+    // Skip primitives whose box the bounding sphere cannot reach.
+    const double reach = bounding_radius + gap;
+    if ((com.array() + reach < wall_lo_[w].array()).any() ||
+        (com.array() - reach > wall_hi_[w].array()).any())
+      return true;
+  }
+  for (size_t s = 0; s < centers.size(); ++s) {
+    const Vec3 x{centers[s].x(), centers[s].y(), centers[s].z()};
+    const double need = radii[s] + gap;
+    if (p.kind == PrimitiveKind::kPlane) {
+      if (Dot(x - p.a, p.n) < need) return false;
+    } else {
+      TriangleFeature feature;
+      const Vec3 q = ClosestPoint(p, Vec3{}, x, &feature);
+      if (Norm2(x - q) < need * need) return false;
+    }
+  }
+  return true;
+}
+
 bool BodyPlacer::ClearOfWalls(const std::vector<Eigen::Vector3d>& centers,
                               const std::vector<double>& radii, double bounding_radius,
                               const Eigen::Vector3d& com, double gap) const {
-  for (size_t w = 0; w < walls_.size(); ++w) {
-    const WallPrimitive& p = walls_[w];
-    if (p.kind != PrimitiveKind::kPlane) {
-      // Skip primitives whose box the bounding sphere cannot reach.
-      const double reach = bounding_radius + gap;
-      if ((com.array() + reach < wall_lo_[w].array()).any() ||
-          (com.array() - reach > wall_hi_[w].array()).any())
-        continue;
-    }
-    for (size_t s = 0; s < centers.size(); ++s) {
-      const Vec3 x{centers[s].x(), centers[s].y(), centers[s].z()};
-      const double need = radii[s] + gap;
-      if (p.kind == PrimitiveKind::kPlane) {
-        if (Dot(x - p.a, p.n) < need) return false;
-      } else {
-        TriangleFeature feature;
-        const Vec3 q = ClosestPoint(p, Vec3{}, x, &feature);
-        if (Norm2(x - q) < need * need) return false;
-      }
-    }
+  if (wall_stamp_.empty()) {
+    for (size_t w = 0; w < walls_.size(); ++w)
+      if (!ClearOfWall(w, centers, radii, bounding_radius, com, gap)) return false;
+    return true;
   }
+  for (int w : wall_linear_)
+    if (!ClearOfWall(w, centers, radii, bounding_radius, com, gap)) return false;
+  // The grid's cells the bounding sphere reaches; each primitive tested once.
+  if (++stamp_ == 0) {
+    std::fill(wall_stamp_.begin(), wall_stamp_.end(), 0);
+    stamp_ = 1;
+  }
+  const double reach = bounding_radius + gap;
+  const Eigen::Vector3d lo = ((com.array() - reach) / wall_cell_).floor();
+  const Eigen::Vector3d hi = ((com.array() + reach) / wall_cell_).floor();
+  for (int64_t i = static_cast<int64_t>(lo.x()); i <= static_cast<int64_t>(hi.x()); ++i)
+    for (int64_t j = static_cast<int64_t>(lo.y()); j <= static_cast<int64_t>(hi.y()); ++j)
+      for (int64_t k = static_cast<int64_t>(lo.z()); k <= static_cast<int64_t>(hi.z()); ++k) {
+        const auto it = wall_grid_.find(Key(i, j, k));
+        if (it == wall_grid_.end()) continue;
+        for (int w : it->second) {
+          if (wall_stamp_[w] == stamp_) continue;
+          wall_stamp_[w] = stamp_;
+          if (!ClearOfWall(w, centers, radii, bounding_radius, com, gap)) return false;
+        }
+      }
   return true;
 }
 

@@ -108,9 +108,19 @@ class BodyPlacer {
   bool ClearOfBodiesAt(const Eigen::Vector3d& x, double radius, double gap) const;
   bool ClearOfWalls(const std::vector<Eigen::Vector3d>& centers, const std::vector<double>& radii,
                     double bounding_radius, const Eigen::Vector3d& com, double gap) const;
+  bool ClearOfWall(size_t w, const std::vector<Eigen::Vector3d>& centers,
+                   const std::vector<double>& radii, double bounding_radius,
+                   const Eigen::Vector3d& com, double gap) const;
 
   std::vector<WallPrimitive> walls_;
   std::vector<Eigen::Vector3d> wall_lo_, wall_hi_;  // bounding boxes of rectangles/triangles
+  // More than 64 rectangles and triangles: a grid of them (cells of wall_cell_), planes and
+  // primitives spanning many cells in wall_linear_; wall_stamp_ marks those tested per body.
+  double wall_cell_ = 1.0;
+  std::unordered_map<uint64_t, std::vector<int>> wall_grid_;
+  std::vector<int> wall_linear_;
+  mutable std::vector<uint32_t> wall_stamp_;
+  mutable uint32_t stamp_ = 0;
   double cell_ = 1.0;
   std::unordered_map<uint64_t, std::vector<int>> grid_;
   std::vector<Eigen::Vector3d> centers_;

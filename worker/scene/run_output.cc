@@ -304,6 +304,13 @@ Status RunOutput::WriteSummary(const Scene& scene, const RunSummary& s) {
     j.EndArray();
     std::fprintf(f, "  \"wall_loads\": %s,\n", j.str().c_str());
   }
+  if (!s.terrain.empty()) {
+    JsonWriter j;
+    j.BeginObject();
+    for (const auto& [name, v] : s.terrain) j.Field(name, v);
+    j.EndObject();
+    std::fprintf(f, "  \"terrain\": %s,\n", j.str().c_str());
+  }
   std::fprintf(f, "  \"final_kinetic_energy_J\": %.17g\n}\n", s.final_kinetic_energy);
   const bool failed = std::ferror(f) != 0;
   if (std::fclose(f) != 0 || failed) return Status::IoError(tmp + ": write failed");

@@ -1,5 +1,7 @@
 #include "worker/scene/runner.h"
 
+#include "worker/terrain/gis_recorder.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -131,11 +133,12 @@ struct ResumeState {
   std::string caller;      // RunnerOptions::save_state's
   std::string checkpoint;  // the engine checkpoint's file name, beside the state
   std::string factories;   // Factories::Encode's
+  std::string gis;         // terrain::GisRecorder::Encode's (a run on terrain)
 };
 
 // 2: the walls' load tallies joined the output position; 3: the factories' state; 4: whether
-// the settle stage's damping has started.
-constexpr char kResumeMagic[] = "demsvc-resume-4\n";
+// the settle stage's damping has started; 5: the terrain outputs' maxima and path.
+constexpr char kResumeMagic[] = "demsvc-resume-5\n";
 
 void PutVec3(ByteWriter& b, Vec3 v) {
   b.Put(v.x);
@@ -183,6 +186,7 @@ std::string Encode(const ResumeState& st) {
   b.PutString(st.caller);
   b.PutString(st.checkpoint);
   b.PutString(st.factories);
+  b.PutString(st.gis);
   return b.bytes();
 }
 
@@ -239,6 +243,7 @@ Result<ResumeState> Decode(std::string_view bytes, const std::string& path) {
   r.GetString(st.caller);
   r.GetString(st.checkpoint);
   r.GetString(st.factories);
+  r.GetString(st.gis);
   if (!r.ok() || !r.at_end() || nl != st.out.loads.size() || (st.stage != 0 && st.stage != 1) ||
       (damping_on != 0 && damping_on != 1) ||
       st.checkpoint.find('/') != std::string::npos)
@@ -482,7 +487,7 @@ struct RunSchedule {
 Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
                            ProgressMeter& meter, const RunnerOptions& options, RestDetector& rest,
                            RunSchedule* at, ResumePoints& points, Factories& factories,
-                           const std::function<Status()>& point) {
+                           terrain::GisRecorder* gis, const std::function<Status()>& point) {
   const OutputOptions& o = scene.outputs;
   const RunStage& run = scene.run;
   const double dt = sim.time_step();
@@ -508,6 +513,7 @@ Result<StopReason> RunLoop(const Scene& scene, Simulation& sim, RunOutput& out,
       if (!std::isfinite(st.kinetic_energy)) return Unstable(t);
       DEM_RETURN_IF_ERROR(out.WriteTimeseriesRow(t, st, sim));
       if (options.on_row) DEM_RETURN_IF_ERROR(options.on_row(t, sim, st));
+      if (gis != nullptr) gis->Sample(t, sim.TakeSnapshot());
       at->next_row = NextMultiple(t, o.timeseries_interval);
     }
     if (t >= at->next_snapshot - eps) {
@@ -585,8 +591,16 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   if (options.progress != nullptr) PrintStart(options.progress, scene, sim, summary, resumed);
   // Makes a resume point of the current position. Before the run stage starts, `out` holds
   // nothing that a resumed settle would keep (the run stage opens it afresh then).
+  // On terrain, what the GIS outputs gather over the run stage.
+  std::unique_ptr<terrain::GisRecorder> gis;
+  if (built->terrain) {
+    gis = std::make_unique<terrain::GisRecorder>(built->terrain, built->terrain_origin,
+                                                 built->template_density);
+    if (resumed && rs.stage == 1 && !rs.gis.empty()) DEM_RETURN_IF_ERROR(gis->Decode(rs.gis));
+  }
   auto save_point = [&]() -> Status {
     if (rs.stage == 1) rs.out = out.position();
+    if (rs.stage == 1 && gis) rs.gis = gis->Encode();
     rs.factories = factories->Encode();
     return points.Save(rs);
   };
@@ -643,6 +657,7 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     at.t0 = sim.time();
     if (scene.settle.enabled) DEM_RETURN_IF_ERROR(StartWallSchedules(*built, at.t0));
     DEM_RETURN_IF_ERROR(out.WriteSnapshot(0.0, sim));
+    if (gis) gis->Sample(0.0, sim.TakeSnapshot());
   }
   rs.stage = 1;
   rs.settle_reason = Name(summary.settle_reason);
@@ -657,7 +672,8 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
     return save_point();
   };
   const Result<StopReason> reason =
-      RunLoop(scene, sim, out, meter, options, rest, &at, points, *factories, run_point);
+      RunLoop(scene, sim, out, meter, options, rest, &at, points, *factories, gis.get(),
+              run_point);
   if (!reason.ok()) return reason.status();
 
   // (Cancelled, the files are finished as they stand too: a resumed run overwrites them.)
@@ -672,6 +688,12 @@ Result<RunSummary> RunScene(const Scene& scene, BuiltScene* built, const RunnerO
   if (out.tracks_wall_loads()) {
     summary.wall_names = out.wall_names();
     summary.wall_loads = out.wall_loads();
+  }
+  if (gis) {
+    const Snapshot last = sim.TakeSnapshot();
+    gis->Sample(t_end, last);  // the final state is one of the maxima's samples
+    DEM_RETURN_IF_ERROR(
+        gis->Write(options.out_dir, last, &summary.terrain_definitions, &summary.terrain));
   }
   DEM_RETURN_IF_ERROR(out.WriteSummary(scene, summary));
   if (*reason != StopReason::kInterrupted) points.RemoveAll();

@@ -11,12 +11,15 @@
 //   snapshots.pvd     ParaView collection of the above (part 0 particles, part 1 walls)
 //   checkpoint.bin    Simulation::SaveCheckpoint every outputs.checkpoint_interval and at the end
 //   summary.json      steps, times, stop reason, dt, Rayleigh time, bodies, spheres
+//   on terrain: deposit_thickness.tif, max_flow_height.tif, max_speed.tif,
+//                     deposit_outline.geojson, runout_path.geojson (terrain/gis_recorder.h)
 //   resume_state.bin, resume_<step>.bin   the latest resume point (RunnerOptions::
 //                     resume_interval_s), while the run is unfinished; removed when it ends
 // Progress lines go to RunnerOptions::progress about every outputs.progress_interval seconds.
 #ifndef DEMSVC_WORKER_SCENE_RUNNER_H_
 #define DEMSVC_WORKER_SCENE_RUNNER_H_
 
+#include <array>
 #include <cstdio>
 #include <functional>
 #include <string>
@@ -92,6 +95,10 @@ struct RunSummary {
   std::vector<std::string> wall_names;
   std::vector<WallLoadTally> wall_loads;
   long resumed_at_step = -1;  // the engine step this run carried on from, or -1
+  // On terrain: the GIS outputs' figures (terrain/gis_recorder.h), name -> value, and each
+  // one's definition.
+  std::vector<std::pair<std::string, double>> terrain;
+  std::vector<std::array<std::string, 2>> terrain_definitions;
 };
 
 // Runs the stages of `scene` on built.sim (from BuildSimulation(scene)). Errors are I/O failures

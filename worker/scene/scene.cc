@@ -21,6 +21,12 @@ int Scene::FindMaterial(std::string_view name) const {
   return -1;
 }
 
+int Scene::FindTerrain() const {
+  for (size_t i = 0; i < walls.size(); ++i)
+    if (walls[i].type == WallType::kTerrain) return static_cast<int>(i);
+  return -1;
+}
+
 int Scene::FindTemplate(std::string_view name) const {
   for (size_t i = 0; i < templates.size(); ++i)
     if (templates[i].shape.name == name) return static_cast<int>(i);

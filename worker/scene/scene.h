@@ -36,7 +36,7 @@ struct TemplateSpec {
   SizeDistribution size;  // "size": the bodies' sizes (none: all as the template)
 };
 
-enum class WallType { kPlane, kRectangle, kBox, kMesh };
+enum class WallType { kPlane, kRectangle, kBox, kMesh, kTerrain };
 
 struct WallSpec {
   std::string name;
@@ -49,6 +49,16 @@ struct WallSpec {
   std::string stl_path;         // mesh: resolved against the scene file's directory
   double scale = 1.0;           // mesh: factor applied to the STL's coordinates
   Vec3 translate;               // mesh: added after scaling, m
+  // terrain (worker/terrain/terrain.h): a DEM in a projected CRS in metres, resolved against
+  // the scene file's directory; its nodes inside `window` (xmin, ymin, xmax, ymax, CRS), resampled
+  // to `cell` m apart (0: the raster's own); engine = CRS - origin (default: the window's or
+  // raster's south-west node, elevation 0).
+  std::string terrain_path;
+  bool has_window = false;
+  double window[4] = {0, 0, 0, 0};
+  double terrain_cell = 0;
+  bool has_origin = false;
+  Vec3 origin;
   WallMotion motion;            // times relative to the start of the run stage
   // The point the wall's torque is reported about (m, in its initial frame, moving with it);
   // without one, the centre of the box around the wall's corners (a plane: its point).
@@ -87,6 +97,15 @@ struct InsertionBlock {
   int group = 0;
   bool keep_velocities = true;  // false: imported bodies start at rest
   bool imported() const { return !file.empty(); }
+  // A release on the terrain ("release"): bodies inserted over the polygon (a vector file in
+  // the terrain's CRS, resolved against the scene's directory) from the terrain's surface up to
+  // release_insert_height, as much mass as fills the polygon to release_depth at a solid
+  // fraction of release_solid_fraction (or as fills release_volume m^3 at it).
+  std::string release_polygon;
+  double release_depth = 0, release_volume = 0;
+  double release_solid_fraction = 0.6;
+  double release_insert_height = 0;  // m; 0: 3 x the depth
+  bool release() const { return !release_polygon.empty(); }
 };
 
 // Where a factory inserts: a box, a cylinder, or a face (rectangle, disc) on which the bodies'
@@ -174,6 +193,7 @@ struct Scene {
   OutputOptions outputs;
 
   int FindMaterial(std::string_view name) const;  // -1 if none
+  int FindTerrain() const;                        // the terrain wall's index, -1 if none
   int FindTemplate(std::string_view name) const;  // -1 if none
   // Sorted distinct groups used by the insertion blocks.
   std::vector<int> Groups() const;

@@ -16,9 +16,37 @@
 namespace dem::scene {
 namespace {
 
+// A terrain wall's grid and origin (the south-west node at the whole metre below the lowest
+// elevation, unless the scene gives one).
+Status ReadTerrain(const WallSpec& w, BuiltScene* built) {
+  terrain::ReadOptions o;
+  o.has_window = w.has_window;
+  for (int k = 0; k < 4; ++k) o.window[k] = w.window[k];
+  o.cell = w.terrain_cell;
+  Result<terrain::Grid> g = terrain::ReadGrid(w.terrain_path, o, w.where);
+  if (!g.ok()) return g.status();
+  double zmin = INFINITY;
+  for (double z : g->z)
+    if (!std::isnan(z)) zmin = std::min(zmin, z);
+  if (!std::isfinite(zmin))
+    return Status::InvalidArgument(w.where + ": " + w.terrain_path + ": no node has data");
+  built->terrain_origin = w.has_origin ? w.origin : Vec3{g->x0, g->y0, std::floor(zmin)};
+  built->terrain = std::make_shared<const terrain::Grid>(std::move(*g));
+  return Status::Ok();
+}
+
 // Adds the wall's geometry; returns its engine id.
-Result<int> AddWallGeometry(const WallSpec& w, int material, Simulation* sim) {
+Result<int> AddWallGeometry(const WallSpec& w, int material, Simulation* sim,
+                            BuiltScene* built) {
   switch (w.type) {
+    case WallType::kTerrain: {
+      DEM_RETURN_IF_ERROR(ReadTerrain(w, built));
+      const TriangleMesh mesh = terrain::GridMesh(*built->terrain, built->terrain_origin);
+      if (mesh.triangles.empty())
+        return Status::InvalidArgument(w.where + ": no cell of the grid has data at its four "
+                                       "corners");
+      return sim->AddMesh(w.name, mesh, material);
+    }
     case WallType::kPlane:
       return sim->AddPlane(w.name, w.point, w.normal, material);
     case WallType::kRectangle:
@@ -194,10 +222,71 @@ std::string BlockName(const Scene& scene, size_t i) {
   return scene.source + ": insertion[" + std::to_string(i) + "] (" + b.name + ")";
 }
 
+// A release block's polygon (CRS) and insertion height over the terrain, m.
+struct Release {
+  terrain::Ring ring;
+  double height = 0;
+};
+
+// A release block of `scene` resolved on the terrain: its mass (the solid volume over the
+// blocks' mix of densities) and the box around its column (engine frame), into *b.
+Status ResolveRelease(const Scene& scene, size_t i, const BuiltScene& built, InsertionBlock* b,
+                      Release* rel) {
+  const std::string where = scene.source + ": insertion[" + std::to_string(i) + "].release";
+  const terrain::Grid& g = *built.terrain;
+  Result<terrain::Ring> ring = terrain::ReadPolygon(b->release_polygon, g.crs_wkt, where + ".polygon");
+  if (!ring.ok()) return ring.status();
+  rel->ring = std::move(*ring);
+  const double area = terrain::RingArea(rel->ring);
+  const double bulk = b->release_volume > 0 ? b->release_volume : area * b->release_depth;
+  const double depth = bulk / area;
+  rel->height = b->release_insert_height > 0 ? b->release_insert_height : 3 * depth;
+  double per_kg = 0;  // m^3 of solid per kg of the mix
+  for (const InsertionComponent& c : b->components) {
+    const int mi = scene.FindMaterial(scene.templates[scene.FindTemplate(c.template_name)].material);
+    per_kg += c.mass_fraction / scene.materials[mi >= 0 ? mi : 0].density;
+  }
+  b->mass = b->release_solid_fraction * bulk / per_kg;
+  b->count = 0;
+  // The column's box: the polygon's, from the lowest terrain under it to the highest plus the
+  // insertion height.
+  const Vec3 o = built.terrain_origin;
+  double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+  for (const auto& p : rel->ring) {
+    x0 = std::min(x0, p[0]), x1 = std::max(x1, p[0]);
+    y0 = std::min(y0, p[1]), y1 = std::max(y1, p[1]);
+  }
+  double zlo = INFINITY, zhi = -INFINITY;
+  const int n = 64;
+  for (int a = 0; a <= n; ++a)
+    for (int c = 0; c <= n; ++c) {
+      const double x = x0 + (x1 - x0) * a / n, y = y0 + (y1 - y0) * c / n;
+      if (!terrain::InsideRing(rel->ring, x, y) && a % n != 0 && c % n != 0) continue;
+      const double h = g.Height(x, y);
+      if (std::isnan(h)) continue;
+      zlo = std::min(zlo, h), zhi = std::max(zhi, h);
+    }
+  for (int j = 0; j < g.ny; ++j)  // the nodes under the polygon (a sample can miss a peak)
+    for (int k = 0; k < g.nx; ++k) {
+      const double x = g.x0 + k * g.dx, y = g.y0 + j * g.dy;
+      if (!terrain::InsideRing(rel->ring, x, y) || std::isnan(g.At(k, j))) continue;
+      zlo = std::min(zlo, g.At(k, j)), zhi = std::max(zhi, g.At(k, j));
+    }
+  if (!(zlo <= zhi))
+    return Status::InvalidArgument(where + ".polygon: the polygon does not lie on the terrain "
+                                   "(no elevation under it)");
+  b->lo = Eigen::Vector3d(x0 - o.x, y0 - o.y, zlo - o.z);
+  b->hi = Eigen::Vector3d(x1 - o.x, y1 - o.y, zhi - o.z + rel->height);
+  b->origin = Eigen::Vector3d::Zero();
+  b->frame = Eigen::Quaterniond::Identity();
+  return Status::Ok();
+}
+
 // Places the blocks in order: imported ones as read (obstacles to the blocks after them), the
 // others at random or on a lattice clear of everything before them.
 Status InsertBodies(const Scene& scene, TemplateTable& table,
                     std::vector<std::vector<BodyInit>> imported,
+                    const std::vector<Release>& releases,
                     const std::function<bool()>& cancelled, BuiltScene* built) {
   const std::vector<int>& template_ids = table.ids();
   Simulation& sim = *built->sim;
@@ -287,6 +376,18 @@ Status InsertBodies(const Scene& scene, TemplateTable& table,
     req.random_orientation = b.random_orientation;
     req.lattice = b.lattice;
     req.cancelled = cancelled;
+    if (b.release()) {
+      // Over the polygon, from the terrain's surface up to the release's insertion height.
+      const Release& rel = releases[i];
+      const terrain::Grid* g = built->terrain.get();
+      const Vec3 o = built->terrain_origin;
+      req.inside = [&rel, g, o](const Eigen::Vector3d& x, double r) {
+        const double cx = x.x() + o.x, cy = x.y() + o.y;
+        if (!terrain::InsideRing(rel.ring, cx, cy)) return false;
+        const double h = g->Height(cx, cy) - o.z;
+        return x.z() - r >= h && x.z() + r <= h + rel.height;
+      };
+    }
     PlacementReport report;
     DEM_RETURN_IF_ERROR(placer.Place(req, &bodies, &report));
     built->insertion.push_back(report);
@@ -350,7 +451,7 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
   }
 
   for (const WallSpec& w : scene.walls) {
-    Result<int> id = AddWallGeometry(w, scene.FindMaterial(w.material), &sim);
+    Result<int> id = AddWallGeometry(w, scene.FindMaterial(w.material), &sim, &built);
     if (!id.ok()) return id.status();
     const WallMotion motion = scene.settle.enabled ? HeldAtStart(w.motion) : w.motion;
     DEM_RETURN_IF_ERROR(sim.SetWallMotion(*id, motion).WithPrefix(w.where));
@@ -373,6 +474,26 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     Result<int> id = sim.AddSink(scene.sinks[i]);
     if (!id.ok()) return id.status().WithPrefix(scene.source + ": sinks[" + std::to_string(i) + "]");
   }
+  for (size_t i = 0; i < scene.templates.size(); ++i) {
+    const int mi = scene.FindMaterial(scene.templates[i].material);
+    if (static_cast<int>(built.template_density.size()) <= template_ids[i])
+      built.template_density.resize(template_ids[i] + 1, 0.0);
+    built.template_density[template_ids[i]] = scene.materials[mi >= 0 ? mi : 0].density;
+  }
+  // Releases: their polygons read, their mass and region worked out (the size check counts them).
+  Scene resolved_scene;
+  std::vector<Release> releases(scene.insertion.size());
+  const Scene* effective = &scene;
+  for (size_t i = 0; i < scene.insertion.size(); ++i) {
+    if (!scene.insertion[i].release()) continue;
+    if (effective == &scene) {
+      resolved_scene = scene;
+      effective = &resolved_scene;
+    }
+    DEM_RETURN_IF_ERROR(ResolveRelease(scene, i, built, &resolved_scene.insertion[i],
+                                       &releases[i]));
+  }
+  const Scene& sc = *effective;
   // Imported blocks are read before anything is placed: their bodies count in the size check.
   TemplateTable table(sim, template_ids);
   const TemplateOf template_of = [&](int index, double scale) { return table.Of(index, scale); };
@@ -384,8 +505,8 @@ Result<BuiltScene> BuildSimulation(const Scene& scene, const BuildOptions& optio
     if (!read.ok()) return read.status();
     imported[i] = std::move(*read);
   }
-  DEM_RETURN_IF_ERROR(CheckSceneSize(scene, sim, template_ids, imported));
-  DEM_RETURN_IF_ERROR(InsertBodies(scene, table, std::move(imported), cancelled, &built));
+  DEM_RETURN_IF_ERROR(CheckSceneSize(sc, sim, template_ids, imported));
+  DEM_RETURN_IF_ERROR(InsertBodies(sc, table, std::move(imported), releases, cancelled, &built));
   // Groups the factories will insert have their columns from the start.
   std::set<int> groups(built.groups.begin(), built.groups.end());
   for (const Factory& f : scene.factories)

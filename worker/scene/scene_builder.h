@@ -15,6 +15,7 @@
 #include "model/status.h"
 #include "worker/scene/insertion.h"
 #include "worker/scene/scene.h"
+#include "worker/terrain/terrain.h"
 
 namespace dem::scene {
 
@@ -31,6 +32,12 @@ struct BuiltScene {
   double plane_half_size = 1.0;            // m, for drawing planes
   // scene.walls[i]'s load point (m, initial frame) when the scene reports wall loads, else empty.
   std::vector<Vec3> load_points;
+  // The terrain wall's grid (CRS coordinates) and the frame: engine = CRS - terrain_origin.
+  std::shared_ptr<const terrain::Grid> terrain;
+  Vec3 terrain_origin;
+  // The material density of the bodies of each engine template the scene made, kg/m^3 (by
+  // the engine's template id, as snapshots give it).
+  std::vector<double> template_density;
 };
 
 // Errors are InvalidArgument (or the STL reader's NotFound/IoError) prefixed with the scene

@@ -27,12 +27,24 @@ std::string Quoted(std::string_view s) {
 
 std::vector<NamedFile> NamedFiles(const Scene& scene) {
   std::vector<NamedFile> out;
-  for (size_t i = 0; i < scene.walls.size(); ++i)
+  auto add = [&](std::string field, const std::string& path) {
+    for (const NamedFile& f : out)
+      if (f.path == path) return;  // one file named twice is attached once
+    out.push_back({std::move(field), path});
+  };
+  for (size_t i = 0; i < scene.walls.size(); ++i) {
     if (scene.walls[i].type == WallType::kMesh)
-      out.push_back({"walls[" + std::to_string(i) + "].stl", scene.walls[i].stl_path});
-  for (size_t i = 0; i < scene.insertion.size(); ++i)
+      add("walls[" + std::to_string(i) + "].stl", scene.walls[i].stl_path);
+    if (scene.walls[i].type == WallType::kTerrain)
+      add("walls[" + std::to_string(i) + "].file", scene.walls[i].terrain_path);
+  }
+  for (size_t i = 0; i < scene.insertion.size(); ++i) {
     if (scene.insertion[i].imported())
-      out.push_back({"insertion[" + std::to_string(i) + "].file", scene.insertion[i].file});
+      add("insertion[" + std::to_string(i) + "].file", scene.insertion[i].file);
+    if (scene.insertion[i].release())
+      add("insertion[" + std::to_string(i) + "].release.polygon",
+          scene.insertion[i].release_polygon);
+  }
   return out;
 }
 
@@ -101,7 +113,8 @@ Result<Scene> ValidateSceneInput(std::string_view text, const std::string& sourc
     if (named.count(files[i].first) == 0)
       return Status::InvalidArgument("files[" + std::to_string(i) + "].path = " +
                                      Quoted(files[i].first) + " is not named by the scene "
-                                     "(walls' \"stl\", insertion blocks' \"file\")");
+                                     "(walls' \"stl\" and \"file\", insertion blocks' \"file\" "
+                                     "and \"release.polygon\")");
   return scene;
 }
 

@@ -49,7 +49,8 @@ Status ParseWall(const JsonNode& node, const Scene& scene, int index, WallSpec* 
   if (!node.value().is_object()) return ObjectReader::Open(node, {}).status();
   const Json* type = node.value().Find("type");
   if (type == nullptr || !type->is_string()) {
-    return node.Error("\"type\" is required: one of \"plane\", \"rectangle\", \"box\", \"mesh\"");
+    return node.Error("\"type\" is required: one of \"plane\", \"rectangle\", \"box\", \"mesh\", "
+                      "\"terrain\"");
   }
   std::vector<std::string_view> keys = {"name", "type", "material", "motion", "load_point"};
   const std::string& t = type->string();
@@ -65,9 +66,12 @@ Status ParseWall(const JsonNode& node, const Scene& scene, int index, WallSpec* 
   } else if (t == "mesh") {
     w->type = WallType::kMesh;
     keys.insert(keys.end(), {"stl", "scale", "translate"});
+  } else if (t == "terrain") {
+    w->type = WallType::kTerrain;
+    keys = {"name", "type", "material", "load_point", "file", "window", "cell", "origin"};
   } else {
     return node.Member(*type, "type")
-        .Error("unknown wall type \"" + t + "\" (allowed: plane, rectangle, box, mesh)");
+        .Error("unknown wall type \"" + t + "\" (allowed: plane, rectangle, box, mesh, terrain)");
   }
   DEM_SCENE_OPEN(r, node, keys);
   w->name = "wall_" + std::to_string(index);
@@ -114,6 +118,29 @@ Status ParseWall(const JsonNode& node, const Scene& scene, int index, WallSpec* 
       w->where += ".stl";
       DEM_RETURN_IF_ERROR(r.Number("scale", NumberRange::Positive(), &w->scale));
       DEM_RETURN_IF_ERROR(ReadVec3(r, "translate", false, &w->translate));
+      break;
+    }
+    case WallType::kTerrain: {
+      for (const WallSpec& other : scene.walls)
+        if (other.type == WallType::kTerrain)
+          return node.Error("a scene has one terrain wall; \"" + other.name + "\" is one");
+      DEM_RETURN_IF_ERROR(r.RequiredString("file", &w->terrain_path));
+      DEM_RETURN_IF_ERROR(CheckName(r, "file"));
+      if (w->terrain_path.front() != '/') w->terrain_path = scene.base_dir + w->terrain_path;
+      w->where += ".file";
+      if (std::optional<JsonNode> n = r.Get("window")) {
+        DEM_SCENE_ASSIGN(std::vector<JsonNode> v, n->Array(4));
+        if (v.size() != 4) return n->Error("must be [xmin, ymin, xmax, ymax] (4 numbers, m)");
+        for (int k = 0; k < 4; ++k) {
+          DEM_SCENE_ASSIGN(w->window[k], v[k].Number(NumberRange::Any("m")));
+        }
+        if (!(w->window[2] > w->window[0]) || !(w->window[3] > w->window[1]))
+          return n->Error("[xmin, ymin, xmax, ymax] needs xmax > xmin and ymax > ymin");
+        w->has_window = true;
+      }
+      DEM_RETURN_IF_ERROR(r.Number("cell", NumberRange::Positive("m"), &w->terrain_cell));
+      w->has_origin = r.Has("origin");
+      DEM_RETURN_IF_ERROR(ReadVec3(r, "origin", false, &w->origin));
       break;
     }
   }
@@ -180,19 +207,45 @@ Status ParseImportedBlock(const JsonNode& node, const Scene& scene, int index,
   return r.Bool("keep_velocities", &b->keep_velocities);
 }
 
+// A block's "release": a polygon on the terrain filled to a depth or a volume.
+Status ParseRelease(const JsonNode& node, const Scene& scene, InsertionBlock* b) {
+  if (scene.FindTerrain() < 0)
+    return node.Error("a release lies on the terrain: the scene needs a \"terrain\" wall "
+                      "(given before the insertion blocks)");
+  DEM_SCENE_OPEN(r, node, {"polygon", "depth", "volume", "solid_fraction", "insert_height"});
+  DEM_RETURN_IF_ERROR(r.RequiredString("polygon", &b->release_polygon));
+  DEM_RETURN_IF_ERROR(CheckName(r, "polygon"));
+  if (b->release_polygon.front() != '/') b->release_polygon = scene.base_dir + b->release_polygon;
+  if (r.Has("depth") == r.Has("volume"))
+    return node.Error("give exactly one of \"depth\" (m, the settled release's thickness) or "
+                      "\"volume\" (m^3, its bulk volume)");
+  DEM_RETURN_IF_ERROR(r.Number("depth", NumberRange::Positive("m"), &b->release_depth));
+  DEM_RETURN_IF_ERROR(r.Number("volume", NumberRange::Positive("m^3"), &b->release_volume));
+  DEM_RETURN_IF_ERROR(r.Number("solid_fraction", NumberRange::Interval(0, false, 1, false),
+                               &b->release_solid_fraction));
+  return r.Number("insert_height", NumberRange::Positive("m"), &b->release_insert_height);
+}
+
 Status ParseBlock(const JsonNode& node, const Scene& scene, int index, InsertionBlock* b) {
   if (node.value().is_object() && node.value().Find("file") != nullptr)
     return ParseImportedBlock(node, scene, index, b);
   DEM_SCENE_OPEN(r, node,
                  {"name", "template", "templates", "count", "mass", "region", "seed", "group",
-                  "velocity", "min_gap", "max_attempts", "random_orientation", "packing"});
+                  "velocity", "min_gap", "max_attempts", "random_orientation", "packing",
+                  "release"});
   b->name = "insertion[" + std::to_string(index) + "]";
   DEM_RETURN_IF_ERROR(r.String("name", &b->name));
   DEM_RETURN_IF_ERROR(CheckName(r, "name"));
   int group = 0;
   DEM_RETURN_IF_ERROR(r.Integer("group", 0, 1000, &group));
   DEM_RETURN_IF_ERROR(ParseComponents(r, scene, group, b));
-  if (r.Has("count") == r.Has("mass"))
+  if (std::optional<JsonNode> rel = r.Get("release")) {
+    for (const char* k : {"count", "mass", "region"})
+      if (r.Has(k))
+        return r.Get(k)->Error(std::string("a release gives its mass by its depth or volume and "
+                                           "its region by its polygon: no \"") + k + "\"");
+    DEM_RETURN_IF_ERROR(ParseRelease(*rel, scene, b));
+  } else if (r.Has("count") == r.Has("mass"))
     return node.Error("give exactly one of \"count\" (bodies) or \"mass\" (kg)");
   if (std::optional<JsonNode> n = r.Get("count")) {
     if (b->components.size() != 1)
@@ -200,15 +253,17 @@ Status ParseBlock(const JsonNode& node, const Scene& scene, int index, Insertion
     DEM_SCENE_ASSIGN(b->count, n->Integer(1, 100000000));
   }
   DEM_RETURN_IF_ERROR(r.Number("mass", NumberRange::Positive("kg"), &b->mass));
-  DEM_SCENE_ASSIGN(JsonNode region, r.Require("region"));
-  DEM_SCENE_OPEN(reg, region, {"lo", "hi"});
-  DEM_RETURN_IF_ERROR(reg.RequiredVector3("lo", &b->lo));
-  DEM_RETURN_IF_ERROR(reg.RequiredVector3("hi", &b->hi));
-  for (int i = 0; i < 3; ++i) {
-    if (!(b->hi[i] > b->lo[i])) {
-      return reg.Get("hi")->Element(i).Error("must be > lo[" + std::to_string(i) + "] (" +
-                                             FormatNumber(b->lo[i]) + " m), got " +
-                                             FormatNumber(b->hi[i]));
+  if (!b->release()) {
+    DEM_SCENE_ASSIGN(JsonNode region, r.Require("region"));
+    DEM_SCENE_OPEN(reg, region, {"lo", "hi"});
+    DEM_RETURN_IF_ERROR(reg.RequiredVector3("lo", &b->lo));
+    DEM_RETURN_IF_ERROR(reg.RequiredVector3("hi", &b->hi));
+    for (int i = 0; i < 3; ++i) {
+      if (!(b->hi[i] > b->lo[i])) {
+        return reg.Get("hi")->Element(i).Error("must be > lo[" + std::to_string(i) + "] (" +
+                                               FormatNumber(b->lo[i]) + " m), got " +
+                                               FormatNumber(b->hi[i]));
+      }
     }
   }
   if (std::optional<JsonNode> n = r.Get("seed")) {

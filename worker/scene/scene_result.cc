@@ -1,5 +1,7 @@
 #include "worker/scene/scene_result.h"
 
+#include "worker/scene/scene_input.h"
+
 #include <cmath>
 #include <fstream>
 #include <functional>
@@ -67,6 +69,9 @@ std::vector<SceneScalar> SceneScalars(const Scene& scene, const RunSummary& s) {
     out.push_back({base + "_peak_torque_N_m", t.peak_torque,
                    "largest torque on it about its load point, N m"});
   }
+  for (size_t k = 0; k < s.terrain.size(); ++k)
+    out.push_back({s.terrain[k].first, s.terrain[k].second,
+                   k < s.terrain_definitions.size() ? s.terrain_definitions[k][1] : ""});
   return out;
 }
 
@@ -79,10 +84,7 @@ std::string SceneResumeKey(const std::string& text, const Scene& scene,
     bytes << in.rdbuf();
     key_text += "\nfile " + path + " " + std::to_string(std::hash<std::string>{}(bytes.str()));
   };
-  for (const InsertionBlock& b : scene.insertion)
-    if (b.imported()) add_file(b.file);
-  for (const WallSpec& w : scene.walls)
-    if (w.type == WallType::kMesh) add_file(w.stl_path);
+  for (const NamedFile& f : NamedFiles(scene)) add_file(f.path);
   return "scene " + std::to_string(std::hash<std::string>{}(key_text)) + " engine " +
          engine_version;
 }

@@ -402,9 +402,11 @@ Attempt Agent::RunFlume(const v1::LeaseResponse& lease, const fs::path& dir) {
   a.resumed_at_step = r->resumed_at_step;
   a.interrupted = r->stop_reason == StopReason::kInterrupted;
   a.result = ToProto(spec, *r);
+  // (An interrupted case has no deposit: no runout.)
+  const auto runout = r->scalars.find("runout_m");
   char done[96];
-  std::snprintf(done, sizeof done, "runout %.3f m (%s)", r->scalars.at("runout_m"),
-                Name(r->stop_reason));
+  std::snprintf(done, sizeof done, "runout %.3f m (%s)",
+                runout == r->scalars.end() ? std::nan("") : runout->second, Name(r->stop_reason));
   a.done = done;
   return a;
 }

@@ -124,9 +124,9 @@ def _scene_spec(scene, files, name):
 
 
 def named_files(scene_text):
-    """The files a scene names, as written in it (walls' "stl" of mesh walls, insertion blocks'
-    "file"): what submit_scene sends along. A text that is not JSON names none (demd then says
-    what is wrong with it)."""
+    """The files a scene names, as written in it (mesh walls' "stl", terrain walls' "file",
+    insertion blocks' "file" and "release.polygon"): what submit_scene sends along. A text that
+    is not JSON names none (demd then says what is wrong with it)."""
     try:
         doc = json.loads(scene_text)
     except ValueError:
@@ -137,9 +137,14 @@ def named_files(scene_text):
     for w in doc.get("walls") or []:
         if isinstance(w, dict) and w.get("type") == "mesh" and isinstance(w.get("stl"), str):
             out.append(w["stl"])
+        if isinstance(w, dict) and w.get("type") == "terrain" and isinstance(w.get("file"), str):
+            out.append(w["file"])
     for b in doc.get("insertion") or []:
         if isinstance(b, dict) and isinstance(b.get("file"), str):
             out.append(b["file"])
+        rel = b.get("release") if isinstance(b, dict) else None
+        if isinstance(rel, dict) and isinstance(rel.get("polygon"), str):
+            out.append(rel["polygon"])
     return list(dict.fromkeys(out))
 
 
