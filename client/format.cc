@@ -65,7 +65,10 @@ std::string ProgressBar(const v1::Progress& p, int width) {
   const int filled = static_cast<int>(std::lround(pct / 100 * width));
   std::string bar = "[" + std::string(filled, '#') + std::string(width - filled, '-') + "] ";
   bar += Fmt("%3.0f %% ", pct) + (p.phase().empty() ? "starting" : p.phase());
-  if (p.phase() == Name(Phase::kRunning)) bar += Fmt(" t=%.2f s", p.sim_time_s());
+  if (p.phase() == Name(Phase::kRunning)) {
+    bar += Fmt(" t=%.2f s", p.sim_time_s());
+    if (p.phase_cap_s() > 0) bar += Fmt(" of <= %g s", p.phase_cap_s());
+  }
   if (p.mass_arrived_kg() > 0) bar += Fmt(", %.1f kg on the plate", p.mass_arrived_kg());
   if (p.eta_s() > 0) bar += ", ETA <= " + HumanDuration(p.eta_s());
   return bar;

@@ -165,6 +165,17 @@ int SubmitScene(const std::vector<std::string>& argv) {
         v1::SceneFile* out = spec.add_files();
         out->set_path(f.path);
         out->set_data(std::move(bytes));
+        // The files its format reads beside it (a grid's .prj, ...), when they are there.
+        for (const std::string& side : scene::SidecarFiles(f.path)) {
+          std::error_code ec;
+          if (!fs::is_regular_file(path.parent_path() / side, ec)) continue;
+          std::string side_bytes;
+          if (!ReadFile(path.parent_path() / side, &side_bytes, &err)) break;
+          v1::SceneFile* s = spec.add_files();
+          s->set_path(side);
+          s->set_data(std::move(side_bytes));
+        }
+        if (!err.empty()) break;
       }
     }
   }

@@ -106,6 +106,19 @@ grpc::Status JobServiceImpl::SubmitCase(grpc::ServerContext* ctx,
   return grpc::Status::OK;
 }
 
+grpc::Status JobServiceImpl::SubmitScene(grpc::ServerContext* ctx,
+                                         const v1::SubmitSceneRequest* req,
+                                         v1::SubmitCaseResponse* resp) {
+  v1::SubmitCaseRequest as_case;
+  *as_case.mutable_spec()->mutable_scene() = req->scene();
+  as_case.set_idempotency_key(req->idempotency_key());
+  grpc::Status s = SubmitCase(ctx, &as_case, resp);
+  // The request's own field names: "scene...", not "spec.scene...".
+  if (!s.ok() && s.error_message().rfind("spec.", 0) == 0)
+    s = grpc::Status(s.error_code(), s.error_message().substr(5));
+  return s;
+}
+
 grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
                                          const v1::SubmitSweepRequest* req,
                                          v1::SubmitSweepResponse* resp) {

@@ -14,6 +14,8 @@ class JobServiceImpl final : public v1::JobService::Service {
 
   grpc::Status SubmitCase(grpc::ServerContext* ctx, const v1::SubmitCaseRequest* req,
                           v1::SubmitCaseResponse* resp) override;
+  grpc::Status SubmitScene(grpc::ServerContext* ctx, const v1::SubmitSceneRequest* req,
+                           v1::SubmitCaseResponse* resp) override;
   grpc::Status SubmitSweep(grpc::ServerContext* ctx, const v1::SubmitSweepRequest* req,
                            v1::SubmitSweepResponse* resp) override;
   grpc::Status GetCase(grpc::ServerContext* ctx, const v1::GetCaseRequest* req,

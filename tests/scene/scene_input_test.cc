@@ -78,6 +78,26 @@ TEST(SceneInputTest, EveryNamedFileMustBeAttachedAndNothingElse) {
   EXPECT_EQ(Message(st).rfind("spec.scene.scene_json: ", 0), 0u) << Message(st);
 }
 
+// A grid's .prj or a shapefile's sidecars may come along without the scene naming them.
+TEST(SceneInputTest, SidecarsOfNamedFilesMayBeAttached) {
+  EXPECT_EQ(SidecarFiles("dem/valley.asc"), std::vector<std::string>{"dem/valley.prj"});
+  EXPECT_EQ(SidecarFiles("a.SHP").size(), 4u);
+  EXPECT_TRUE(SidecarFiles("a.tif").empty());
+  EXPECT_TRUE(SidecarFiles("dir.v/file").empty());
+  std::string text = kScene;
+  text.replace(text.find("meshes/chute.stl"), std::strlen("meshes/chute.stl"), "valley.asc");
+  text.replace(text.find("\"type\": \"mesh\""), std::strlen("\"type\": \"mesh\""),
+               "\"type\": \"terrain\"");
+  text.replace(text.find("\"stl\""), 5, "\"file\"");
+  Result<Scene> s = ValidateSceneInput(
+      text, "scene", {{"valley.asc", 10}, {"valley.prj", 5}, {"packing.csv", 50}});
+  EXPECT_TRUE(s.ok()) << s.status().message();
+  const Status st = ValidateSceneInput(text, "scene",
+                                       {{"valley.asc", 10}, {"other.prj", 5}, {"packing.csv", 50}})
+                        .status();
+  EXPECT_NE(Message(st).find("\"other.prj\" is not named"), std::string::npos) << Message(st);
+}
+
 TEST(SceneInputTest, AttachedPathsStayInsideTheirFolder) {
   for (const char* good : {"a.stl", "meshes/a-1_b.STL", "x/y/z.csv", ".hidden"})
     EXPECT_TRUE(CheckAttachmentPath(good, "f").ok()) << good;

@@ -239,6 +239,23 @@ class SceneServiceTest(ServiceCase):
         c = spec(SCENE, {"meshes/tet.stl": TET.encode()})
         c.slope_deg = 45
         refused(c, "spec.slope_deg is a flume case's")
+        # SubmitScene: the same rules, messages naming the request's own fields.
+        with self.assertRaises(grpc.RpcError) as e:
+            stub.SubmitScene(job_service_pb2.SubmitSceneRequest(
+                scene=spec(SCENE, {"meshes/tet.stl": b"x", "other.txt": b"y"}).scene), timeout=30)
+        self.assertEqual(e.exception.code(), grpc.StatusCode.INVALID_ARGUMENT)
+        self.assertTrue(e.exception.details().startswith(
+            "scene.files[1].path = \"other.txt\" is not named"), e.exception.details())
+        ok = stub.SubmitScene(job_service_pb2.SubmitSceneRequest(
+            scene=spec(SCENE, {"meshes/tet.stl": TET.encode()}).scene, idempotency_key="k1"),
+            timeout=30)
+        self.assertTrue(ok.case.id.startswith("c-"))
+        self.assertTrue(ok.case.spec.HasField("scene"))
+        again = stub.SubmitScene(job_service_pb2.SubmitSceneRequest(
+            scene=spec(SCENE, {"meshes/tet.stl": TET.encode()}).scene, idempotency_key="k1"),
+            timeout=30)
+        self.assertTrue(again.existed)
+        self.assertEqual(again.case.id, ok.case.id)
         self.assertEqual(s.demctl("health").returncode, 0)
 
     def test_the_python_client_submits_scenes_and_scene_sweeps(self):

@@ -204,7 +204,11 @@ class TerrainTest(ServiceCase):
         # Not a raster at all.
         with open(os.path.join(self.dir, "junk.tif"), "w") as f:
             f.write("not a raster")
-        refused(small_scene("junk.tif"), "junk", "junk.tif: not a raster GDAL reads")
+        refused(small_scene("junk.tif"), "junk", "junk.tif: not a raster this build reads")
+        # A VRT (which can name any file on the worker's machine) is not opened.
+        gdal.Translate(os.path.join(self.dir, "valley.vrt"), os.path.join(self.dir, "valley.tif"),
+                       format="VRT")
+        refused(small_scene("valley.vrt"), "vrt", "valley.vrt: not a raster this build reads")
 
     def test_a_terrain_scene_through_the_service(self):
         s = self.make("terrainsvc")
@@ -229,6 +233,20 @@ class TerrainTest(ServiceCase):
         names = {a["name"] for a in res["artifacts"]}
         self.assertTrue({"deposit_thickness.tif", "max_flow_height.tif", "max_speed.tif",
                          "deposit_outline.geojson", "runout_path.geojson"} <= names, names)
+        # An ESRI ASCII grid goes with its .prj (which the scene does not name), so the
+        # outputs keep the CRS.
+        asc = os.path.join(self.dir, "svc_asc.json")
+        with open(asc, "w") as f:
+            json.dump(small_scene("valley.asc"), f)
+        sub = s.demctl_json("submit-scene", asc)
+        self.assertEqual(sorted(f["path"] for f in sub["spec"]["scene"]["files"]),
+                         ["release.geojson", "valley.asc", "valley.prj"])
+        w = s.demctl("watch", sub["id"], timeout=600)
+        self.assertEqual(w.returncode, 0, w.stdout + w.stderr)
+        got = os.path.join(self.dir, "fetched_asc")
+        f = s.demctl("fetch", sub["id"], "--out", got, "--name", "max_speed.tif")
+        self.assertEqual(f.returncode, 0, f.stderr)
+        self.assertEqual(raster(os.path.join(got, "max_speed.tif"))["epsg"], "32632")
 
 
 if __name__ == "__main__":

@@ -1,5 +1,6 @@
 #include "worker/scene/scene_input.h"
 
+#include <cctype>
 #include <set>
 
 #include "worker/scene/json.h"
@@ -46,6 +47,17 @@ std::vector<NamedFile> NamedFiles(const Scene& scene) {
           scene.insertion[i].release_polygon);
   }
   return out;
+}
+
+std::vector<std::string> SidecarFiles(const std::string& path) {
+  const size_t dot = path.rfind('.');
+  if (dot == std::string::npos || path.find('/', dot) != std::string::npos) return {};
+  std::string ext = path.substr(dot + 1);
+  for (char& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  const std::string stem = path.substr(0, dot + 1);
+  if (ext == "asc") return {stem + "prj"};
+  if (ext == "shp") return {stem + "shx", stem + "dbf", stem + "prj", stem + "cpg"};
+  return {};
 }
 
 Status CheckAttachmentPath(std::string_view path, const std::string& field) {
@@ -108,6 +120,7 @@ Result<Scene> ValidateSceneInput(std::string_view text, const std::string& sourc
       return Status::InvalidArgument(source + ": " + f.field + " names " + Quoted(f.path) +
                                      ", which is not attached (files)");
     named.insert(f.path);
+    for (const std::string& side : SidecarFiles(f.path)) named.insert(side);
   }
   for (size_t i = 0; i < files.size(); ++i)
     if (named.count(files[i].first) == 0)

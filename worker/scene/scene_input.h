@@ -37,6 +37,11 @@ struct NamedFile {
 // The files `scene` (parsed with no base directory) names, in the order of the file.
 std::vector<NamedFile> NamedFiles(const Scene& scene);
 
+// The files beside `path` its format reads too (an ESRI ASCII grid's or a shapefile's .prj,
+// a shapefile's .shx, .dbf and .cpg): attached when they exist, and allowed without the scene
+// naming them. The same stem with each extension.
+std::vector<std::string> SidecarFiles(const std::string& path);
+
 // Whether `path` may name an attached file (the rules above); InvalidArgument naming `field`.
 Status CheckAttachmentPath(std::string_view path, const std::string& field);
 

@@ -355,6 +355,7 @@ void Agent::OnProgress(const scene::RunProgress& p, double settle_cap, double to
   const double done = run ? settle_cap + p.time : p.time;
   std::lock_guard<std::mutex> lock(mu_);
   progress_.set_phase(Name(p.stage));
+  progress_.set_phase_cap_s(p.cap);
   progress_.set_step(p.step);
   progress_.set_sim_time_s(p.time);
   progress_.set_wall_time_s(std::chrono::duration<double>(Clock::now() - started).count());

@@ -24,6 +24,12 @@ void Init() {
   std::call_once(once, [] { GDALAllRegister(); });
 }
 
+// The drivers a scene's files are opened with: formats that hold their data themselves. A VRT
+// (or another format that names other files) could make a worker read any file on its machine
+// (its environment, its tokens) into the heights its outputs echo.
+const char* const kRasterDrivers[] = {"GTiff", "COG", "AAIGrid", nullptr};
+const char* const kVectorDrivers[] = {"GeoJSON", "ESRI Shapefile", "GPKG", nullptr};
+
 // GDAL's own message for the last failure, quietly (GDAL prints to stderr otherwise).
 class Quiet {
  public:
@@ -86,9 +92,13 @@ double Grid::Height(double x, double y) const {
 Result<Grid> ReadGrid(const std::string& path, const ReadOptions& o, const std::string& field) {
   Init();
   Quiet quiet;
-  std::unique_ptr<GDALDataset> ds(
-      static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_ReadOnly)));
-  if (!ds) return Status::InvalidArgument(field + ": " + path + ": not a raster GDAL reads" + Quiet::Last());
+  std::unique_ptr<GDALDataset> ds(static_cast<GDALDataset*>(
+      GDALOpenEx(path.c_str(), GDAL_OF_RASTER | GDAL_OF_READONLY, kRasterDrivers, nullptr,
+                 nullptr)));
+  if (!ds)
+    return Status::InvalidArgument(field + ": " + path +
+                                   ": not a raster this build reads (GeoTIFF or ESRI ASCII grid)" +
+                                   Quiet::Last());
   if (ds->GetRasterCount() < 1)
     return Status::InvalidArgument(field + ": " + path + ": the file holds no raster band");
   double gt[6] = {0, 1, 0, 0, 0, -1};
@@ -214,10 +224,12 @@ Result<Ring> ReadPolygon(const std::string& path, const std::string& crs_wkt,
   Init();
   Quiet quiet;
   std::unique_ptr<GDALDataset> ds(static_cast<GDALDataset*>(
-      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, nullptr, nullptr, nullptr)));
+      GDALOpenEx(path.c_str(), GDAL_OF_VECTOR | GDAL_OF_READONLY, kVectorDrivers, nullptr,
+                 nullptr)));
   if (!ds || ds->GetLayerCount() < 1)
-    return Status::InvalidArgument(field + ": " + path + ": not a vector file OGR reads" +
-                                   Quiet::Last());
+    return Status::InvalidArgument(field + ": " + path +
+                                   ": not a vector file this build reads (GeoJSON, shapefile or "
+                                   "GeoPackage)" + Quiet::Last());
   OGRLayer* layer = ds->GetLayer(0);
   Ring ring;
   layer->ResetReading();

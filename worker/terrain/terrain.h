@@ -36,7 +36,8 @@ struct ReadOptions {
   double cell = 0;                  // > 0: resampled (bilinear) to nodes this far apart, m
 };
 
-// Reads band 1 of any raster GDAL reads (GeoTIFF, ESRI ASCII grid, ...). Refused, naming
+// Reads band 1 of a GeoTIFF or ESRI ASCII grid (GDAL's GTiff, COG and AAIGrid drivers only:
+// no format that names other files, such as VRT, which could read any file). Refused, naming
 // `field`: a file GDAL cannot open, a rotated raster, a geographic or non-metre CRS, a window
 // with fewer than 2 x 2 nodes, more than 2.5e7 nodes read or 4e6 nodes meshed.
 Result<Grid> ReadGrid(const std::string& path, const ReadOptions& o, const std::string& field);
@@ -47,7 +48,7 @@ TriangleMesh GridMesh(const Grid& g, Vec3 origin);
 
 // A polygon's outer ring (CRS coordinates, not closed: the last point is not the first).
 using Ring = std::vector<std::array<double, 2>>;
-// The first polygon of the first layer of a vector file OGR reads (GeoJSON, shapefile, ...).
+// The first polygon of the first layer of a GeoJSON, shapefile or GeoPackage file.
 // A file stating another projected CRS than `crs_wkt` is refused; one in longitude/latitude
 // (GeoJSON's default) whose coordinates lie outside it is taken as in the terrain's CRS.
 Result<Ring> ReadPolygon(const std::string& path, const std::string& crs_wkt,

@@ -118,6 +118,14 @@ def _scene_spec(scene, files, name):
                                  % path)
             with open(os.path.join(base, path), "rb") as f:
                 files[path] = f.read()
+            # The files its format reads beside it (an ESRI ASCII grid's .prj, a shapefile's
+            # .shx, .dbf, .prj, .cpg), when they are there.
+            stem, ext = os.path.splitext(path)
+            for side in {".asc": [".prj"], ".shp": [".shx", ".dbf", ".prj", ".cpg"]}.get(
+                    ext.lower(), []):
+                if os.path.isfile(os.path.join(base, stem + side)):
+                    with open(os.path.join(base, stem + side), "rb") as f:
+                        files[stem + side] = f.read()
     for path, data in files.items():
         spec.files.add(path=path, data=bytes(data))
     return spec
@@ -235,9 +243,8 @@ class Client:
         beside the scene file. demd checks the scene with the worker's own parser and names
         the bad field. Returns {"case": {...}, "existed": bool}; the result's "scalars" are the
         run's figures (steps, times, wall loads, what sinks removed, ...)."""
-        spec = case_pb2.CaseSpec(scene=_scene_spec(scene, files, name))
-        r = self._call("SubmitCase", job_service_pb2.SubmitCaseRequest(
-            spec=spec, idempotency_key=idempotency_key))
+        r = self._call("SubmitScene", job_service_pb2.SubmitSceneRequest(
+            scene=_scene_spec(scene, files, name), idempotency_key=idempotency_key))
         return {"case": to_dict(r.case), "existed": r.existed}
 
     def submit_scene_sweep(self, scene, vary, replicates=None, files=None, name="",
