@@ -136,16 +136,18 @@ grpc::Status JobServiceImpl::SubmitSweep(grpc::ServerContext* ctx,
   sweep.DiscardUnknownFields();  // as SubmitCase: its cases are copies of the base
   std::vector<NewCase> cases;
   if (is_scene) {
-    // The files are kept once, with the sweep; each case holds its scene's text, the files'
-    // names and digests, and its values (Lease puts the files back).
+    // The files' bytes are kept once, with the sweep's first case; the sweep and every other
+    // case hold the files' names and digests (Lease puts the bytes back). Kept with the sweep
+    // they were parsed again at every GetSweep, and a watch of the sweep does one per change.
     FillDigests(sweep.mutable_base()->mutable_scene());
+    const v1::SceneSpec with_bytes = sweep.base().scene();
+    for (v1::SceneFile& f : *sweep.mutable_base()->mutable_scene()->mutable_files()) f.clear_data();
     for (const scene::SceneVariant& v : variants) {
       v1::CaseSpec c;
       c.set_replicate(v.replicate);
       v1::SceneSpec* s = c.mutable_scene();
-      *s = sweep.base().scene();
+      *s = cases.empty() ? with_bytes : sweep.base().scene();
       s->set_scene_json(v.text);
-      for (v1::SceneFile& f : *s->mutable_files()) f.clear_data();
       for (const auto& [field, value] : v.values) (*s->mutable_values())[field] = value;
       cases.push_back(ToNewCase(c));
     }

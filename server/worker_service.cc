@@ -31,22 +31,26 @@ bool IsLowerHexDigest(const std::string& s) {
 }  // namespace
 
 // A scene sweep's cases hold their files by name and digest; the bytes are kept once, with
-// the sweep (JobServiceImpl::SubmitSweep).
+// the sweep's first case (JobServiceImpl::SubmitSweep).
 Status WorkerServiceImpl::AttachSweepFiles(const CaseRecord& c, v1::CaseSpec* spec) {
   if (!spec->has_scene() || c.sweep_id == 0) return Status::Ok();
   bool missing = false;
   for (const v1::SceneFile& f : spec->scene().files()) missing |= f.data().empty() && f.size_bytes() > 0;
   if (!missing) return Status::Ok();
-  Result<SweepRecord> sweep = b_->store->GetSweep(c.sweep_id);
-  if (!sweep.ok()) return sweep.status();
-  v1::SweepSpec s;
-  ParseStored(sweep->spec, &s);
+  CaseFilter of_sweep;
+  of_sweep.sweep_id = c.sweep_id;
+  Result<std::vector<CaseRecord>> first = b_->store->ListCases(of_sweep, 0, 1);
+  if (!first.ok()) return first.status();
+  if (first->empty())
+    return Status::Internal("case " + CaseId(c.id) + ": its sweep has no cases");
+  v1::CaseSpec holder;
+  ParseStored(first->front().spec, &holder);
   for (v1::SceneFile& f : *spec->mutable_scene()->mutable_files()) {
-    for (const v1::SceneFile& g : s.base().scene().files())
+    for (const v1::SceneFile& g : holder.scene().files())
       if (g.path() == f.path() && g.sha256() == f.sha256()) f.set_data(g.data());
     if (f.data().size() != static_cast<size_t>(f.size_bytes()))
       return Status::Internal("case " + CaseId(c.id) + ": the file \"" + f.path() +
-                              "\" is not among its sweep's");
+                              "\" is not among its sweep's first case's");
   }
   return Status::Ok();
 }

@@ -186,7 +186,8 @@ class SceneServiceTest(ServiceCase):
         self.assertIn("final_kinetic_energy_J against default_interaction.sliding_friction",
                       html)
         self.assertNotIn("runout", html)  # not the flume's report
-        # The mesh was stored once, with the sweep: each case holds its name and digest.
+        # The mesh was stored once (with the first case): each case is shown with its name and
+        # digest only, and every case found its bytes at lease (all four ran).
         for c in cases:
             self.assertEqual(c["case"]["spec"]["scene"]["files"][0]["data"], "")
             self.assertEqual(c["case"]["spec"]["scene"]["files"][0]["sha256"],
