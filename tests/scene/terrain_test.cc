@@ -102,6 +102,16 @@ TEST(TerrainTest, AWindowKeepsTheNodesInsideAndACellResamples) {
   ASSERT_FALSE(off.ok());
   EXPECT_NE(off.status().message().find("walls[1].file.window: 0 x 6 nodes"), std::string::npos)
       << off.status().message();
+  // Hostile sizes are refused, not cast past an int.
+  const double huge[4] = {-1e300, -1e300, 1e300, 1e300};
+  std::copy(huge, huge + 4, o.window);
+  o.cell = 0;
+  EXPECT_TRUE(ReadGrid(path, o, "f").ok());  // the whole raster
+  o.cell = 1e-300;
+  Result<Grid> fine = ReadGrid(path, o, "f");
+  ASSERT_FALSE(fine.ok());
+  EXPECT_NE(fine.status().message().find("at most 4e6 are meshed"), std::string::npos)
+      << fine.status().message();
 }
 
 TEST(TerrainTest, AGeographicCrsIsRefused) {

@@ -5,6 +5,7 @@
 #include <ogr_spatialref.h>
 #include <ogrsf_frmts.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -43,6 +44,12 @@ class Quiet {
     return m != nullptr && *m ? std::string(": ") + m : std::string();
   }
 };
+
+// A pixel index from a double, clamped to [lo, hi] before the cast (a window of 1e300 m or a
+// cell of 1e-300 m would overflow an int).
+int Clamped(double v, int lo, int hi) {
+  return static_cast<int>(std::clamp(v, static_cast<double>(lo), static_cast<double>(hi)));
+}
 
 std::string Num(double v) {
   char buf[32];
@@ -124,10 +131,10 @@ Result<Grid> ReadGrid(const std::string& path, const ReadOptions& o, const std::
     if (!(w[2] > w[0] && w[3] > w[1]))
       return Status::InvalidArgument(field + ".window: [xmin, ymin, xmax, ymax] needs xmax > "
                                      "xmin and ymax > ymin");
-    c0 = std::max(0, static_cast<int>(std::ceil((w[0] - gt[0]) / dx - 0.5)));
-    c1 = std::min(cols - 1, static_cast<int>(std::floor((w[2] - gt[0]) / dx - 0.5)));
-    r0 = std::max(0, static_cast<int>(std::ceil((gt[3] - w[3]) / dy - 0.5)));
-    r1 = std::min(rows - 1, static_cast<int>(std::floor((gt[3] - w[1]) / dy - 0.5)));
+    c0 = Clamped(std::ceil((w[0] - gt[0]) / dx - 0.5), 0, cols);
+    c1 = Clamped(std::floor((w[2] - gt[0]) / dx - 0.5), -1, cols - 1);
+    r0 = Clamped(std::ceil((gt[3] - w[3]) / dy - 0.5), 0, rows);
+    r1 = Clamped(std::floor((gt[3] - w[1]) / dy - 0.5), -1, rows - 1);
   }
   const int nx = c1 - c0 + 1, ny = r1 - r0 + 1;
   if (nx < 2 || ny < 2)
@@ -171,8 +178,8 @@ Result<Grid> ReadGrid(const std::string& path, const ReadOptions& o, const std::
   }
   // Resampled: nodes `cell` apart over the same extent, heights bilinear.
   const double wx = (nx - 1) * dx, wy = (ny - 1) * dy;
-  const int mx = static_cast<int>(std::floor(wx / o.cell + 1e-9)) + 1;
-  const int my = static_cast<int>(std::floor(wy / o.cell + 1e-9)) + 1;
+  const int mx = Clamped(std::floor(wx / o.cell + 1e-9), 0, 1 << 24) + 1;
+  const int my = Clamped(std::floor(wy / o.cell + 1e-9), 0, 1 << 24) + 1;
   if (mx < 2 || my < 2)
     return Status::InvalidArgument(field + ".cell = " + Num(o.cell) + " m leaves fewer than 2 x 2 "
                                    "nodes over the " + Num(wx) + " x " + Num(wy) + " m read");
