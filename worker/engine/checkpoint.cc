@@ -365,7 +365,7 @@ Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
   if (saved_threads != threads || static_cast<int>(thread_begin.size()) != threads + 1) {
     BalanceThreads();
   }
-  for (int t = 0; t < threads && threads > 1; ++t) buf[t].assign(n, SphereLoad{});
+  ResetPairBuffers(n);
   // Lists built with another skin (a set-up with other options) are not valid for this one's:
   // every sphere counts as moved, so the next step rebuilds them (histories kept).
   if (saved_skin != skin)

@@ -250,8 +250,8 @@ Status Engine::Initialize() {
   for (size_t k = 0; k < group_values.size(); ++k) group_index[group_values[k]] = static_cast<int>(k);
   stats_acc.assign(threads, std::vector<ContactAcc>(NumTypes()));
   buf.assign(threads, {});
-  buf_lo.assign(threads, 0);
-  buf_hi.assign(threads, -1);
+  buf_touched.assign(threads, {});
+  buf_flag.assign(threads, {});
   initialized = true;
   UpdateWalls(time);
   UpdateClumpMembers();

@@ -206,9 +206,16 @@ class Engine {
   long last_sort_step = 0;
   std::vector<int> thread_begin;  // sphere ranges per thread for the pair loop
 
-  // Per-thread force buffers (thread 0 writes the main arrays).
+  // Per-thread force buffers for partners another thread owns (a thread writes its own
+  // owners' loads into the main arrays), with the spheres each buffer holds (in the order the
+  // thread first wrote them) and a flag per sphere for "written". Only those entries are
+  // added and cleared after the loop: the partners of one thread's owners lie anywhere in the
+  // other's range (640k spheres: the range was the whole other half, 61 MB a step).
   std::vector<std::vector<SphereLoad>> buf;
-  std::vector<int> buf_lo, buf_hi;
+  std::vector<std::vector<int>> buf_touched;
+  std::vector<std::vector<uint8_t>> buf_flag;
+  // Sizes the buffers for n spheres, all clear.
+  void ResetPairBuffers(int n);
 
   // Statistics.
   bool stats_requested = false, stats_valid = false;

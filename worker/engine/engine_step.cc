@@ -264,8 +264,15 @@ void Engine::BalanceThreads() {
       thread_begin[t] = i;
     }
   }
-  for (int t = 0; t < threads && threads > 1; ++t)
-    if (buf[t].size() != static_cast<size_t>(n)) buf[t].assign(n, SphereLoad{});
+  if (threads > 1 && buf[0].size() != static_cast<size_t>(n)) ResetPairBuffers(n);
+}
+
+void Engine::ResetPairBuffers(int n) {
+  for (int t = 0; t < threads && threads > 1; ++t) {
+    buf[t].assign(n, SphereLoad{});
+    buf_flag[t].assign(n, 0);
+    buf_touched[t].clear();
+  }
 }
 
 void Engine::ZeroLoads() {

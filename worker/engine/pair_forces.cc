@@ -95,22 +95,25 @@ void Engine::PairForces() {
     const int tid = omp_get_thread_num();
     contacts = thread_pass(*this, tid);
 #pragma omp barrier
-    // Fixed-order reduction of the buffered entries into the main arrays.
+    // The buffered entries into the main arrays, each sphere by the thread that owns it, the
+    // buffers in thread order (a fixed order of additions: the same bits at every run).
     if (threads > 1) {
-      int q0 = static_cast<int>(s.size()), q1 = -1;
+      const int i0 = thread_begin[tid], i1 = thread_begin[tid + 1];
       for (int t = 0; t < threads; ++t) {
-        q0 = std::min(q0, buf_lo[t]);
-        q1 = std::max(q1, buf_hi[t]);
-      }
-#pragma omp for schedule(static)
-      for (int q = q0; q <= q1; ++q) {
-        for (int t = 0; t < threads; ++t) {
-          if (q < buf_lo[t] || q > buf_hi[t]) continue;
-          s.load[q].f += buf[t][q].f;
-          s.load[q].t += buf[t][q].t;
-          buf[t][q] = SphereLoad{};
+        if (t == tid) continue;  // a thread buffers only partners it does not own
+        const SphereLoad* b = buf[t].data();
+        for (int q : buf_touched[t]) {
+          if (q < i0 || q >= i1) continue;
+          s.load[q].f += b[q].f;
+          s.load[q].t += b[q].t;
         }
       }
+#pragma omp barrier
+      for (int q : buf_touched[tid]) {
+        buf[tid][q] = SphereLoad{};
+        buf_flag[tid][q] = 0;
+      }
+      buf_touched[tid].clear();
     }
   }
   last_contacts = contacts;

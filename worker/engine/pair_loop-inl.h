@@ -5,8 +5,9 @@
 // HertzMindlinLanes. A group falls back to one contact at a time through HertzMindlin when a
 // lane needs what the lane kernel does not do (EPSD rolling, a rolling model other than the
 // run's usual one, spheres without a species). Forces on the thread's own owners go straight
-// into the main array; those on partners owned by another thread (near the ends of the range)
-// into the thread's buffer, which Engine::PairForces adds in a fixed order after the loop.
+// into the main array; those on partners owned by another thread (anywhere in its range: a
+// pair of two sizes belongs to the larger sphere) into the thread's buffer, whose written
+// entries Engine::PairForces adds in a fixed order after the loop.
 // Contacts are applied in list order whatever kLanes, so every width gives the same bits.
 //
 // No include guard: included by pair_forces.cc once per instruction set, after lanes-inl.h
@@ -24,7 +25,7 @@ constexpr int kBlock = 64;
 // partner's velocities and load as it finds it: pass 2 used to, four groups of lanes ahead,
 // which left the first four groups of every block unprefetched; 100k spheres: pair loop
 // 13-16 % faster, 20k within noise.)
-constexpr int kPass1Ahead = 32;
+constexpr int kPass1Ahead = 96;
 
 class PairLoop {
  public:
@@ -32,6 +33,8 @@ class PairLoop {
       : e_(e),
         main_(e.s.load.data()),
         mine_(e.threads > 1 ? e.buf[tid].data() : e.s.load.data()),
+        flag_(e.threads > 1 ? e.buf_flag[tid].data() : nullptr),
+        touched_(e.threads > 1 ? &e.buf_touched[tid] : nullptr),
         kin_(e.s.k.data()),
         pos_(e.s.p.data()),
         other_(e.pairs.other.data()),
@@ -61,8 +64,6 @@ class PairLoop {
   }
 
   int contacts() const { return contacts_; }
-  int lo() const { return lo_; }
-  int hi() const { return hi_; }
 
  private:
   template <RollingModel kRolling>
@@ -207,11 +208,14 @@ class PairLoop {
     return periodic_ ? e_.periodic.Image(d) : d;
   }
 
-  // Where the partner's load goes: the main array when this thread owns it, else the buffer.
+  // Where the partner's load goes: the main array when this thread owns it, else the buffer
+  // (noting the partner the first time).
   [[gnu::always_inline]] SphereLoad* Dst(int b) {
     if (b >= i0_ && b < i1_) return main_;
-    lo_ = std::min(lo_, b);
-    hi_ = std::max(hi_, b);
+    if (!flag_[b]) {
+      flag_[b] = 1;
+      touched_->push_back(b);
+    }
     return mine_;
   }
 
@@ -262,6 +266,8 @@ class PairLoop {
   Engine& e_;
   SphereLoad* __restrict main_;
   SphereLoad* __restrict mine_;
+  uint8_t* flag_;
+  std::vector<int>* touched_;
   const SphereKin* __restrict kin_;
   const SpherePos* __restrict pos_;
   const int* __restrict other_;
@@ -275,11 +281,10 @@ class PairLoop {
   std::vector<ContactRecord>* records_;
   const bool periodic_;
   int contacts_ = 0;
-  int lo_ = 1 << 30, hi_ = -1;
 };
 
 // Pass 1 and pass 2 over thread `tid`'s owners; returns the number of contacts computed and
-// leaves the range of buffered partners in e.buf_lo/buf_hi[tid]. kPeriodic: separations are
+// leaves the buffered partners in e.buf_touched[tid]. kPeriodic: separations are
 // taken as their nearest image (periodic.h).
 template <bool kPeriodic>
 int ThreadPairForcesOf(Engine& e, int tid) {
@@ -321,6 +326,7 @@ int ThreadPairForcesOf(Engine& e, int tid) {
       __builtin_prefetch(kin + want);
       __builtin_prefetch(load + want, 1);
       __builtin_prefetch(reinterpret_cast<const char*>(load + want + 1) - 1, 1);
+      __builtin_prefetch(hist + k, 1);
       tk[m] = k;
       ti[m] = i;
       m += t;
@@ -342,8 +348,6 @@ int ThreadPairForcesOf(Engine& e, int tid) {
     }
   }
   loop.Run(tk.data(), ti.data(), m);
-  e.buf_lo[tid] = loop.lo();
-  e.buf_hi[tid] = loop.hi();
   return loop.contacts();
 }
 
