@@ -121,41 +121,6 @@ struct Level {
       if (a[q] >= 0) f(cell_start[a[q]], cell_start[a[q] + 1]);
   }
 
-  // ForForward for a sphere at p whose partners in this level are all within `reach` of it:
-  // on a dense grid each row of the half-shell is cut to the cells it can reach (a row further
-  // than `reach` in y and z is skipped, the others keep the cells within sqrt(reach^2 - that
-  // distance^2) in x), so a quarter fewer candidates; the same pairs (the cut drops only items
-  // further than `reach`, with a margin for the rounding). Hashed grids: ForForward.
-  template <class F>
-  void ForForwardNear(int c, Vec3 p, double reach, F&& f) const {
-    if (!dense) {
-      ForForward(c, f);
-      return;
-    }
-    // 1 nm, more far from the origin (the cells' edges are where v / cell rounds).
-    const double margin = 1e-9 + 1e-13 * (std::abs(p.x) + std::abs(p.y) + std::abs(p.z));
-    const Cell cc{lo.x + c % nx, lo.y + (c / nx) % ny, lo.z + c / (nx * ny)};
-    const double r2 = (reach + margin) * (reach + margin);
-    // How far p lies from the cells of index k + dk along an axis (0 within), less the margin.
-    auto gap = [&](double v, int k, int dk) {
-      if (dk == 0) return 0.0;
-      const double g = dk > 0 ? (k + 1) * cell - v : v - k * cell;
-      return std::max(0.0, g - margin);
-    };
-    auto row = [&](int dz, int dy, int dx0, int dx1) {
-      const double gy = gap(p.y, cc.y, dy), gz = gap(p.z, cc.z, dz);
-      const double rest = r2 - gy * gy - gz * gz;
-      if (rest < 0) return;
-      const double rx = std::sqrt(rest);
-      const int x0 = std::max(cc.x + dx0, CellIndex((p.x - rx) * inv_cell));
-      const int x1 = std::min(cc.x + dx1, CellIndex((p.x + rx) * inv_cell));
-      if (x0 <= x1) ForCells({x0, cc.y + dy, cc.z + dz}, {x1, cc.y + dy, cc.z + dz}, f);
-    };
-    row(0, 0, 1, 1);
-    row(0, 1, -1, 1);
-    for (int dy = -1; dy <= 1; ++dy) row(1, dy, -1, 1);
-  }
-
   // Scratch of Bin, kept with the level so that a build reuses the last one's memory.
   std::vector<Cell> mc;
   std::vector<int> count, fill;
@@ -393,7 +358,7 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
         // enough that the cells around hold every partner), then every smaller level.
         const int cell = own.item_cell[pi];
         scan(own)(static_cast<int>(pi) + 1, own.cell_start[cell + 1]);
-        own.ForForwardNear(cell, xi, ri + own.r_max + skin, scan(own));
+        own.ForForward(cell, scan(own));
         for (int m = 0; m < li; ++m) {
           const Level& lv = levels[m];
           const double reach = ri + lv.r_max + skin;

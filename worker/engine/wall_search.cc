@@ -96,30 +96,21 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
   // Each tested-by-all finite primitive's bounding box grown by the largest reach: a sphere
   // outside it cannot be within reach, and six comparisons are far cheaper than the closest
   // point (the flume's box walls, chute and plate were 25 % of a rebuild of 452k spheres).
-  // Then the slab around its plane: a sphere further from the plane than its reach is further
-  // from the primitive (a tilted chute's box holds the whole flow above it; 640k spheres, the
-  // closest points of the few within the box were most of the wall list's 35 ms a build).
-  // The slab test keeps a margin of 1e-9 m for its rounding; the closest point decides.
   struct Tested {
     int p;
     bool bounded;
     Vec3 lo, hi;
-    Vec3 n;
-    double d0;  // n . (a point of the primitive)
   };
   std::vector<Tested> tested;
   for (int p : always) {
-    Tested t{p, prims[p].kind != PrimitiveKind::kPlane, {}, {}, prims[p].n, 0.0};
+    Tested t{p, prims[p].kind != PrimitiveKind::kPlane, {}, {}};
     if (t.bounded) {
-      const Vec3 off = wall_offset[prims[p].wall];
-      Bounds(prims[p], off, &t.lo, &t.hi);
+      Bounds(prims[p], wall_offset[prims[p].wall], &t.lo, &t.hi);
       t.lo = t.lo - Vec3{reach_max, reach_max, reach_max};
       t.hi = t.hi + Vec3{reach_max, reach_max, reach_max};
-      t.d0 = Dot(t.n, prims[p].a + off);
     }
     tested.push_back(t);
   }
-  constexpr double kSlabMargin = 1e-9;
 
   // Grid: a primitive goes into every cell whose centre is within reach_max + half a cell
   // diagonal of it, so a sphere in that cell within reach of the primitive always finds it.
@@ -159,8 +150,7 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
       const Vec3 xi = x[i];
       for (const Tested& t : tested) {
         if (t.bounded && ((xi.x < t.lo.x) | (xi.x > t.hi.x) | (xi.y < t.lo.y) | (xi.y > t.hi.y) |
-                          (xi.z < t.lo.z) | (xi.z > t.hi.z) |
-                          (std::abs(Dot(t.n, xi) - t.d0) > reach + kSlabMargin)))
+                          (xi.z < t.lo.z) | (xi.z > t.hi.z)))
           continue;
         if (Near(prims[t.p], wall_offset[prims[t.p].wall], xi, reach)) row.push_back(t.p);
       }
