@@ -9,7 +9,9 @@
 
 #include <cmath>
 #include <cstdio>
+#include <algorithm>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
@@ -112,6 +114,26 @@ TEST(TerrainTest, AWindowKeepsTheNodesInsideAndACellResamples) {
   ASSERT_FALSE(fine.ok());
   EXPECT_NE(fine.status().message().find("at most 4e6 are meshed"), std::string::npos)
       << fine.status().message();
+}
+
+TEST(TerrainTest, ANonFiniteOriginIsRefused) {
+  const std::string path = WritePlane("plane_nan.tif", 5, 5, 1.0, 32633);
+  GDALDataset* ds = static_cast<GDALDataset*>(GDALOpen(path.c_str(), GA_Update));
+  ASSERT_NE(ds, nullptr);
+  double gt[6];
+  ds->GetGeoTransform(gt);
+  gt[0] = std::numeric_limits<double>::quiet_NaN();
+  ds->SetGeoTransform(gt);
+  GDALClose(ds);
+  ReadOptions o;
+  Result<Grid> g = ReadGrid(path, o, "f");
+  ASSERT_FALSE(g.ok());
+  EXPECT_NE(g.status().message().find("origin and pixel size must be finite"), std::string::npos)
+      << g.status().message();
+  o.has_window = true;
+  const double w[4] = {0, 0, 1e6, 1e7};
+  std::copy(w, w + 4, o.window);
+  EXPECT_FALSE(ReadGrid(path, o, "f").ok());
 }
 
 TEST(TerrainTest, AGeographicCrsIsRefused) {

@@ -123,6 +123,9 @@ Result<Grid> ReadGrid(const std::string& path, const ReadOptions& o, const std::
   const double dx = gt[1], dy = std::abs(gt[5]);
   if (!(dx > 0 && dy > 0))
     return Status::InvalidArgument(field + ": " + path + ": the pixel size must be positive");
+  if (!std::isfinite(gt[0]) || !std::isfinite(gt[3]) || !std::isfinite(dx) || !std::isfinite(dy))
+    return Status::InvalidArgument(field + ": " + path + ": the raster's origin and pixel size "
+                                   "must be finite numbers (set them with gdal_edit.py -a_ullr)");
   // Pixel centres: column c at x = gt0 + (c + 0.5) dx; row r (from the top) at
   // y = gt3 - (r + 0.5) dy.
   int c0 = 0, c1 = cols - 1, r0 = 0, r1 = rows - 1;
