@@ -209,8 +209,11 @@ int Flume(int argc, char** argv) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const dem::StepTimes t1 = sim.step_times();
   std::printf("# timed steps=%ld wall_s=%.3f ms_per_step=%.3f neighbour_builds=%ld "
-              "spheres_at_end=%d\n",
-              steps, wall, 1000 * wall / steps, sim.neighbor_builds() - builds0, sim.num_spheres());
+              "(pairs %ld, walls %ld, sinks %ld) spheres_at_end=%d\n",
+              steps, wall, 1000 * wall / steps, sim.neighbor_builds() - builds0,
+              t1.builds_for_pairs - times0.builds_for_pairs,
+              t1.builds_for_walls - times0.builds_for_walls,
+              t1.builds_for_sinks - times0.builds_for_sinks, sim.num_spheres());
   std::printf("# time per part (s): integrate %.3f, rebuild %.3f, pair forces %.3f, "
               "wall forces %.3f, other %.3f\n",
               t1.integrate - times0.integrate, t1.rebuild - times0.rebuild,

@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <random>
 #include <vector>
 
@@ -113,7 +114,7 @@ TEST(MoveBoundsTest, AReferenceAtInfinityFailsEveryComparison) {
   m.AddBody(inf);
   EXPECT_FALSE(m.PairBound() <= 1.0);
   MoveBlocks blocks;
-  blocks.Assign({{inf, 0, 0}, {0, 0, 0}}, 0.01, 0.001, 1, 2, 0);
+  blocks.Assign({{inf, 0, 0}, {0, 0, 0}}, {1e-3, 1e-3}, 0.01, 0.001, 1, 2, 0);
   blocks.Begin(1);
   {
     MoveBlocks::Adder add(&blocks, 0);
@@ -121,6 +122,7 @@ TEST(MoveBoundsTest, AReferenceAtInfinityFailsEveryComparison) {
     add.AddSphere(1, {0, 0, 0});
   }
   EXPECT_FALSE(blocks.NearBound(1) <= 1.0);
+  EXPECT_FALSE(0.0 <= blocks.global().wall_slack);  // the walls' rule rebuilds too
 }
 
 // The guarantee the engine relies on: when the blocks hold (largest |d| within far_limit and
@@ -142,8 +144,12 @@ TEST(MoveBoundsTest, BlocksHideNoPairThatCanTouch) {
         reach = std::max(reach, Norm(b.x0[k] - b.x0[0]) + b.r[k]);
     }
     const int threads = 1 + trial % 3;
+    // Each unit's wall gap, between one skin and four (as the engine's builds give).
+    std::uniform_real_distribution<double> gap_of(skin, 4 * skin);
+    std::vector<double> gap(bodies.size());
+    for (double& g : gap) g = gap_of(rng);
     MoveBlocks blocks;
-    blocks.Assign(ref, 2 * reach + 8 * skin, reach, threads, 0, bodies.size());
+    blocks.Assign(ref, gap, 2 * reach + 8 * skin, reach, threads, 0, bodies.size());
     blocks.Begin(threads);
     // Units split among "threads" in contiguous runs, as the engine's static schedule does.
     for (int t = 0; t < threads; ++t) {
@@ -164,6 +170,16 @@ TEST(MoveBoundsTest, BlocksHideNoPairThatCanTouch) {
     // The blocks gather the global bounds too (the engine takes them from there).
     EXPECT_EQ(blocks.global().PairBound(), m.PairBound());
     EXPECT_EQ(blocks.global().Largest(), m.Largest());
+    // The wall slack: the least of gap - largest |d| over the units, whichever thread added
+    // them.
+    double slack = std::numeric_limits<double>::infinity();
+    for (size_t u = 0; u < bodies.size(); ++u) {
+      double max2 = 0;
+      for (const Vec3& d : bodies[u].d) max2 = std::max(max2, Norm2(d));
+      slack = std::min(slack, gap[u] - std::sqrt(max2));
+    }
+    EXPECT_EQ(blocks.global().wall_slack, slack);
+    EXPECT_LT(slack, 4 * skin);
     // The definitions, by brute force over the blocks (floor(ref / side) on each axis): bodies
     // of blocks at most one apart on every axis moved against each other by at most `near`;
     // bodies of blocks farther apart were more than `side` apart on that axis.

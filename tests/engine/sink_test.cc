@@ -3,6 +3,7 @@
 // checkpoints (which then hold fewer bodies than the set-up made).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -279,17 +280,25 @@ TEST(SinkTest, ABodyAddedMidRunThenASinkRemovalAtTheNextStep) {
   EXPECT_TRUE(late_present);
 }
 
-// A version 4 checkpoint (before sinks: no body count in the header, no ids or removals at
-// the end) is still read: made here from a version 5 file of a run that removed nothing.
-TEST(SinkTest, AVersion4CheckpointIsStillRead) {
-  const std::string v5 = ::testing::TempDir() + "/sink_v5.bin",
+// Version 4 and 5 checkpoints are still read: made here from a version 6 file of a run that
+// removed nothing. A version 4 file (before sinks) has no body count in the header and no ids
+// or removals at the end; neither has the wall gaps of version 6 (the spheres' gaps are then
+// the skin, the rule those builds followed). Both continue as one run, and as the original
+// within rounding (their lists are rebuilt on another schedule).
+TEST(SinkTest, Version4And5CheckpointsAreStillRead) {
+  const std::string v6 = ::testing::TempDir() + "/sink_v6.bin",
+                    v5 = ::testing::TempDir() + "/sink_v5.bin",
                     v4 = ::testing::TempDir() + "/sink_v4.bin";
   Scene a = Build(1, false);
   a.sim->Run(300);
-  ASSERT_TRUE(a.sim->SaveCheckpoint(v5).ok());
-  std::string bytes = ReadFile(v5);
+  ASSERT_TRUE(a.sim->SaveCheckpoint(v6).ok());
+  std::string bytes = ReadFile(v6);
   const size_t nb = static_cast<size_t>(a.sim->num_bodies());
-  ASSERT_EQ(bytes[7], '5');
+  const size_t ns = static_cast<size_t>(a.sim->num_spheres());
+  ASSERT_EQ(bytes[7], '6');
+  bytes[7] = '5';
+  bytes.resize(bytes.size() - (8 + 8 * ns));  // the gaps: count and doubles
+  std::ofstream(v5, std::ios::binary) << bytes;
   bytes[7] = '4';
   bytes.erase(8 + 4 * 8, 24);  // body count, bodies added and skin, after the four counts
   // The tail: body ids (count + ints), the removed counts (count, none).
@@ -297,16 +306,26 @@ TEST(SinkTest, AVersion4CheckpointIsStillRead) {
   bytes.resize(bytes.size() - tail);
   std::ofstream(v4, std::ios::binary) << bytes;
   a.sim->Run(300);
-  Scene b = Build(1, false);
-  const Status st = b.sim->LoadCheckpoint(v4);
+  Scene b = Build(1, false), c = Build(1, false);
+  Status st = b.sim->LoadCheckpoint(v4);
+  ASSERT_TRUE(st.ok()) << st.message();
+  st = c.sim->LoadCheckpoint(v5);
   ASSERT_TRUE(st.ok()) << st.message();
   b.sim->Run(300);
-  const Snapshot sa = a.sim->TakeSnapshot(), sb = b.sim->TakeSnapshot();
+  c.sim->Run(300);
+  const Snapshot sa = a.sim->TakeSnapshot(), sb = b.sim->TakeSnapshot(),
+                 sc = c.sim->TakeSnapshot();
   ASSERT_EQ(sa.bodies.size(), sb.bodies.size());
+  ASSERT_EQ(sa.bodies.size(), sc.bodies.size());
+  double worst = 0;
   for (size_t k = 0; k < sa.bodies.size(); ++k) {
     EXPECT_EQ(sa.bodies[k].id, sb.bodies[k].id);
-    EXPECT_EQ(sa.bodies[k].position, sb.bodies[k].position);
+    EXPECT_EQ(sb.bodies[k].position, sc.bodies[k].position);
+    worst = std::max(worst, (sa.bodies[k].position - sb.bodies[k].position).norm());
   }
+  EXPECT_LT(worst, 1e-9);  // m
+  std::printf("  version 4/5 against 6: bodies within %.2e m after 300 steps\n", worst);
+  std::remove(v6.c_str());
   std::remove(v5.c_str());
   std::remove(v4.c_str());
 }

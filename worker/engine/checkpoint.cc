@@ -22,9 +22,12 @@ namespace dem {
 namespace {
 
 // Version 5 added the body count to the header and, at the end, the bodies' ids and what the
-// sinks removed (a checkpoint may hold fewer bodies than the set-up made). Version 4 files
-// (no sinks, ids equal to indices) are still read.
-constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '5'};
+// sinks removed (a checkpoint may hold fewer bodies than the set-up made); version 6 the
+// spheres' wall gaps of the last build (Engine::wall_gap: they decide when the lists are
+// rebuilt). Version 4 files (no sinks, ids equal to indices) and version 5 files (their lists
+// built to the rule that every sphere's gap was the skin) are still read.
+constexpr char kMagic[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '6'};
+constexpr char kMagicV5[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '5'};
 constexpr char kMagicV4[8] = {'D', 'E', 'M', 'C', 'K', 'P', 'T', '4'};
 
 // Quaternions as plain 4-doubles (Eigen's type is not trivially copyable in every build).
@@ -211,6 +214,7 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   PutList(w, wall_pairs);
   w.PutVec(body_id);
   w.PutVec(removed);
+  w.PutVec(wall_gap);
   const bool ok = w.ok();
   if (std::fclose(f) != 0 || !ok) {
     std::remove(tmp.c_str());
@@ -229,7 +233,8 @@ Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
   char magic[8];
   for (char& ch : magic) r.Get(ch);
   const bool v4 = r.ok() && std::memcmp(magic, kMagicV4, 8) == 0;
-  if (!r.ok() || (!v4 && std::memcmp(magic, kMagic, 8) != 0)) {
+  const bool v5 = r.ok() && std::memcmp(magic, kMagicV5, 8) == 0;
+  if (!r.ok() || (!v4 && !v5 && std::memcmp(magic, kMagic, 8) != 0)) {
     std::fclose(f);
     return Status::InvalidArgument(path + ": not a demsvc checkpoint");
   }
@@ -269,8 +274,8 @@ Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
   // that a failed load leaves the simulation as it was.
   auto live = [this] {
     return std::tie(time, dt, step, builds, last_sort_step, s, c, bodies, x_at_build,
-                    wall_offset_at_build, thread_begin, pairs, wall_pairs, body_id, next_body_id,
-                    removed, group_values, group_index, stats_acc);
+                    wall_gap, wall_offset_at_build, thread_begin, pairs, wall_pairs, body_id,
+                    next_body_id, removed, group_values, group_index, stats_acc);
   };
   const auto backup = std::apply([](auto&... v) { return std::make_tuple(v...); }, live());
   const long num_bodies = static_cast<long>(nb);
@@ -330,6 +335,17 @@ Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
     r.GetVec(body_id, num_bodies);
     r.GetVec(removed);
   }
+  // The wall gaps: a version 5 build listed every primitive within the skin of a surface, so
+  // that is every sphere's gap; a later one's lie between 0 (spheres added since that build,
+  // whose rebuild is due) and kWallGapSkins of its skin.
+  bool gaps_ok = true;
+  if (v4 || v5) {
+    wall_gap.assign(n, saved_skin);
+  } else {
+    r.GetVec(wall_gap);
+    gaps_ok = wall_gap.empty() || static_cast<long>(wall_gap.size()) == n;
+    for (double g : wall_gap) gaps_ok &= g >= 0 && g <= kWallGapSkins * saved_skin;
+  }
   bool ranges_ok = thread_begin.empty() || (thread_begin.front() == 0 && thread_begin.back() == n);
   for (size_t t = 1; t < thread_begin.size(); ++t) ranges_ok &= thread_begin[t] >= thread_begin[t - 1];
   const bool finite =
@@ -348,8 +364,8 @@ Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
     for (const SphereKin& kin : s.k)
       if (kin.group >= 0 && kin.group <= 1000) AddGroup(kin.group);
   if (grown_ok) next_body_id = static_cast<int>(next_id);
-  const bool ok = lists_ok && ranges_ok && r.ok() && r.at_end() && saved_dt > 0 && finite &&
-                  build_ok && ConsistentBodies(*this, next_id);
+  const bool ok = lists_ok && ranges_ok && gaps_ok && r.ok() && r.at_end() && saved_dt > 0 &&
+                  finite && build_ok && ConsistentBodies(*this, next_id);
   static_assert(std::is_trivially_copyable_v<SinkCount>);
   std::fclose(f);
   if (!ok) {

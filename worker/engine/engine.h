@@ -161,6 +161,7 @@ class Engine {
   Moves moves;
   MoveBlocks move_blocks;
   std::vector<Vec3> move_ref;  // AssignMoveBlocks' scratch: each unit's reference point
+  std::vector<double> move_gap;  // and its wall gap (the least of its spheres')
   std::vector<int> free_unit;  // per free sphere, its unit in move_blocks
   double near_bound = 0;  // MoveBlocks::NearBound of the last KickDrift, m
 
@@ -199,6 +200,11 @@ class Engine {
   WallGridCache wall_grid_cache;   // BuildWallList's grid while the walls stand still
   std::vector<int> wall_rows;  // spheres with a non-empty wall_pairs row, ascending
   std::vector<Vec3> x_at_build;
+  // Per sphere at the last build: its surface's distance to the nearest active primitive not
+  // in its wall row, capped at kWallGapSkins skins (BuildWallList): the wall rows stay valid
+  // while every sphere has moved less than its gap (less the walls' moves).
+  std::vector<double> wall_gap;
+  static constexpr double kWallGapSkins = 4.0;
   std::vector<double> build_r;  // radii in sphere order, scratch of Rebuild
   std::vector<Vec3> wall_offset_at_build;
   long builds = 0;
@@ -246,7 +252,9 @@ class Engine {
  private:
   friend class EngineTest;
   void UpdateWalls(double t);
-  bool NeedsRebuild() const;
+  // Why the lists must be rebuilt now, if they must.
+  enum class RebuildCause { kNone, kPairs, kPeriod, kWalls };
+  RebuildCause NeedsRebuild() const;
   void Rebuild();
   void IndexWallRows();  // wall_rows from wall_pairs
   void BalanceThreads();

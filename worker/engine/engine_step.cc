@@ -41,8 +41,16 @@ void Engine::Step() {
   UpdateWalls(time);
   // Sinks are checked every kSinkCheckEvery steps; a body in one forces the rebuild that
   // removes it (and a rebuild due anyway removes what has entered since the last check).
-  const bool sink_due = !sinks.empty() && step % kSinkCheckEvery == 0 && AnyBodyInSinks();
-  if (sink_due || NeedsRebuild()) {
+  const RebuildCause cause = NeedsRebuild();
+  const bool sink_due = cause == RebuildCause::kNone && !sinks.empty() &&
+                        step % kSinkCheckEvery == 0 && AnyBodyInSinks();
+  if (sink_due || cause != RebuildCause::kNone) {
+    switch (cause) {
+      case RebuildCause::kPairs: ++times.builds_for_pairs; break;
+      case RebuildCause::kPeriod: ++times.builds_for_period; break;
+      case RebuildCause::kWalls: ++times.builds_for_walls; break;
+      case RebuildCause::kNone: ++times.builds_for_sinks; break;
+    }
     const Clock::time_point r0 = Clock::now();
     if (opt.sort_every > 0 && step - last_sort_step >= opt.sort_every) {
       SortSpheres(/*remove_sunk=*/!sinks.empty());
@@ -68,22 +76,26 @@ void Engine::UpdateWalls(double t) {
   }
 }
 
-bool Engine::NeedsRebuild() const {
+Engine::RebuildCause Engine::NeedsRebuild() const {
   // Sphere pairs: their displacements relative to each other, bounded globally or by blocks
-  // (move_bounds.h; NaN bounds fail the comparisons). Walls: a sphere's own displacement and
-  // the wall's.
+  // (move_bounds.h; NaN bounds fail the comparisons). Walls: a body's largest displacement
+  // and the walls' against its wall gap (the least of its spheres' at the build: their
+  // distance to the nearest primitive missing from their rows, at least the skin). Where
+  // bodies slide along a plate already listed, the gap, not the skin, bounds them: a few
+  // clumps thrown clear at 3-5 m/s had rebuilt the whole 452k-sphere flume every 11 steps.
   // (The blocks do not know that opposite faces of a periodic box are neighbours.)
   const bool blocks_hold = !periodic.any() && moves.Largest() <= move_blocks.far_limit() &&
                            near_bound <= skin;
-  if (!(moves.PairBound() <= skin) && !blocks_hold) return true;
+  if (!(moves.PairBound() <= skin) && !blocks_hold) return RebuildCause::kPairs;
   // A body that moves on alone (nothing near it moves against it) would never be put back
   // into a periodic box: a build a quarter period on does.
-  if (periodic.any() && !(moves.Largest() <= 0.25 * periodic.shortest())) return true;
-  if (prims.empty()) return false;
+  if (periodic.any() && !(moves.Largest() <= 0.25 * periodic.shortest()))
+    return RebuildCause::kPeriod;
+  if (prims.empty()) return RebuildCause::kNone;
   double wall_move = 0.0;
   for (size_t w = 0; w < walls.size(); ++w)
     wall_move = std::max(wall_move, Norm(wall_offset[w] - wall_offset_at_build[w]));
-  return !(moves.Largest() + wall_move <= skin);
+  return wall_move <= moves.wall_slack ? RebuildCause::kNone : RebuildCause::kWalls;
 }
 
 void Engine::Rebuild() {
@@ -98,7 +110,6 @@ void Engine::Rebuild() {
     x[i] = s.p[i].x;
     r[i] = s.p[i].r;
   }
-  AssignMoveBlocks();
   std::swap(spare_pairs, pairs);
   if (periodic.any()) {
     BuildPeriodicSphereList();
@@ -108,7 +119,9 @@ void Engine::Rebuild() {
   }
   std::swap(spare_wall_pairs, wall_pairs);
   BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
-                spare_wall_pairs, &wall_pairs, &wall_grid_cache);
+                spare_wall_pairs, &wall_pairs, &wall_grid_cache, kWallGapSkins * skin,
+                &wall_gap);
+  AssignMoveBlocks();  // (after the wall list: it takes the gaps)
 
   wall_offset_at_build = wall_offset;
   ++builds;
@@ -212,19 +225,29 @@ void Engine::AssignMoveBlocks() {
   // Units: the clumps (by their first sphere), then the free spheres.
   const size_t nc = c.size();
   std::vector<Vec3>& ref = move_ref;
+  std::vector<double>& gap = move_gap;
   ref.resize(nc);
+  gap.resize(nc);
+  // Wall gaps from a build of these spheres; none yet (spheres added since: a rebuild is due
+  // anyway) gives no slack.
+  const bool have_gap = wall_gap.size() == s.size();
+  auto gap_of = [&](int i) { return have_gap ? wall_gap[i] : 0.0; };
   double reach = 0.0;
   for (size_t k = 0; k < nc; ++k) {
     const int s0 = c.first_sphere[k], s1 = s0 + c.num_spheres[k];
     ref[k] = x_at_build[s0];
-    for (int i = s0; i < s1; ++i)
+    gap[k] = gap_of(s0);
+    for (int i = s0; i < s1; ++i) {
       reach = std::max(reach, Norm(x_at_build[i] - ref[k]) + s.p[i].r);
+      gap[k] = std::min(gap[k], gap_of(i));
+    }
   }
   free_unit.resize(s.size());
   for (size_t i = 0; i < s.size(); ++i) {
     if (s.clump[i] >= 0) continue;
     free_unit[i] = static_cast<int>(ref.size());
     ref.push_back(x_at_build[i]);
+    gap.push_back(gap_of(static_cast<int>(i)));
     reach = std::max(reach, s.p[i].r);
   }
   // (A reference at infinity, "rebuild now", makes the reach infinite and the blocks hold
@@ -232,7 +255,7 @@ void Engine::AssignMoveBlocks() {
   if (!std::isfinite(reach)) reach = 0.0;
   // Blocks of 2 reach + 8 skin: bodies of blocks that are not neighbours cannot touch before
   // some sphere has moved 4 skins, eight times what the classic rule allows.
-  move_blocks.Assign(ref, 2.0 * reach + 8.0 * skin, reach, threads, s.size(), c.size());
+  move_blocks.Assign(ref, gap, 2.0 * reach + 8.0 * skin, reach, threads, s.size(), c.size());
 }
 
 void Engine::IndexWallRows() {

@@ -48,8 +48,11 @@ int MoveBlocks::Insert(Key k) {
   return table_[h];
 }
 
-void MoveBlocks::Assign(const std::vector<Vec3>& ref, double side, double reach, int threads,
-                        size_t spheres, size_t clumps) {
+void MoveBlocks::Assign(const std::vector<Vec3>& ref, const std::vector<double>& wall_gap,
+                        double side, double reach, int threads, size_t spheres,
+                        size_t clumps) {
+  wall_gap_ = wall_gap;
+  wall_gap_.resize(ref.size(), 0.0);  // (none given: no slack)
   spheres_ = spheres;
   clumps_ = clumps;
   const double inv = 1.0 / side;

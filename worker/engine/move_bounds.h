@@ -56,6 +56,9 @@ struct MoveBox {
 struct Moves {
   double first2 = 0, second2 = 0;  // squared |d|: the largest, the largest of another body
   MoveBox box;
+  // The least over bodies of their wall gap (MoveBlocks::Assign) less their largest |d|: no
+  // sphere can touch a primitive missing from its wall row while the walls have moved less.
+  double wall_slack = MoveBox::kInf;
 
   // One sphere's displacement.
   void AddDisplacement(Vec3 d) { box.Add(d); }
@@ -72,6 +75,7 @@ struct Moves {
     AddBody(o.first2);
     AddBody(o.second2);
     box.Merge(o.box);
+    wall_slack = std::min(wall_slack, o.wall_slack);
   }
   // The largest |d|.
   double Largest() const { return std::sqrt(first2); }
@@ -91,8 +95,10 @@ class MoveBlocks {
   // Cuts space into cubes of side `side` and puts unit u in the one that holds ref[u], where
   // every sphere of a unit lies within `reach` (its distance to ref at the build plus its
   // radius) of ref[u]. `spheres` and `clumps` are the engine's counts, for assigned().
-  void Assign(const std::vector<Vec3>& ref, double side, double reach, int threads,
-              size_t spheres, size_t clumps);
+  // `wall_gap[u]`: how far unit u may move before a sphere of it can touch a primitive its
+  // wall row lacks (for Moves::wall_slack).
+  void Assign(const std::vector<Vec3>& ref, const std::vector<double>& wall_gap, double side,
+              double reach, int threads, size_t spheres, size_t clumps);
   // Whether Assign has run for these counts since the last Invalidate (bodies re-ordered,
   // added or removed).
   bool assigned(size_t spheres, size_t clumps) const {
@@ -107,24 +113,28 @@ class MoveBlocks {
   class Adder {
    public:
     Adder(MoveBlocks* m, int thread)
-        : of_(m->block_of_.data()), out_(m->box_[thread].data()), top_(&m->top_[thread]) {}
+        : of_(m->block_of_.data()),
+          gap_(m->wall_gap_.data()),
+          out_(m->box_[thread].data()),
+          top_(&m->top_[thread]) {}
     ~Adder() {
       if (cur_ >= 0) out_[cur_].Merge(run_);
       top_->AddBody(first2_);
       top_->AddBody(second2_);
+      top_->wall_slack = std::min(top_->wall_slack, slack_);
     }
     // Unit u's spheres' displacements: their box, and the largest squared |d| among them (one
     // body's).
     void Add(int u, const MoveBox& box, double max2) {
       Block(u);
       run_.Merge(box);
-      Body(max2);
+      Body(u, max2);
     }
     // Unit u is one free sphere displaced by d.
     void AddSphere(int u, Vec3 d) {
       Block(u);
       run_.Add(d);
-      Body(Norm2(d));
+      Body(u, Norm2(d));
     }
 
    private:
@@ -137,7 +147,8 @@ class MoveBlocks {
     }
     // The thread's two largest over all its bodies (not per block: a maximum that restarts
     // from 0 at every block made the comparisons unpredictable).
-    void Body(double max2) {
+    void Body(int u, double max2) {
+      slack_ = std::min(slack_, gap_[u] - std::sqrt(max2));
       if (max2 > second2_) {
         if (max2 > first2_) {
           second2_ = first2_;
@@ -148,11 +159,12 @@ class MoveBlocks {
       }
     }
     const int* of_;
+    const double* gap_;
     MoveBox* out_;
     Moves* top_;
     int cur_ = -1;
     MoveBox run_;
-    double first2_ = 0, second2_ = 0;
+    double first2_ = 0, second2_ = 0, slack_ = MoveBox::kInf;
   };
   // The largest diagonal of the box around the displacements of two neighbouring blocks (or
   // of one), over all of them; NaN when some displacement is infinite. Also gathers every
@@ -177,6 +189,7 @@ class MoveBlocks {
   size_t spheres_ = 0, clumps_ = 0;
   double far_limit_ = 0;
   std::vector<int> block_of_;  // per unit
+  std::vector<double> wall_gap_;  // per unit
   std::vector<Key> cells_;     // per block
   std::vector<int> forward_;   // per block, 13 ids of its forward neighbours (-1: none)
   std::vector<int> table_;     // open-addressed hash of the blocks, -1 empty

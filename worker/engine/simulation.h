@@ -92,6 +92,11 @@ struct StepTimes {
   double pair_forces = 0;  // sphere-sphere contacts
   double wall_forces = 0;  // sphere-wall contacts
   double other = 0;        // the rest: clumps' load sums, statistics, the walls' schedule
+  // Neighbour-list builds by what asked for them: a sphere pair's bound on its relative
+  // displacement, a periodic box's quarter period, a sphere's own displacement against the
+  // walls (the first of these that held), else a body found in a sink.
+  long builds_for_pairs = 0, builds_for_walls = 0, builds_for_sinks = 0,
+       builds_for_period = 0;
   double total() const { return integrate + rebuild + pair_forces + wall_forces + other; }
 };
 

@@ -258,7 +258,14 @@ void Engine::Reorder(const std::vector<int>& old_of, const std::vector<int>& clu
   Permute(s.body, old_of);
   Permute(s.offset, old_of);
   Permute(s.body_offset, old_of);
+  // (Gaps of a build before bodies were added mid-run are of no use: their rebuild is due.)
+  const bool gaps_of_these = wall_gap.size() == x_at_build.size();
   Permute(x_at_build, old_of);
+  if (gaps_of_these) {
+    Permute(wall_gap, old_of);
+  } else {
+    wall_gap.clear();
+  }
   // Clumps follow their spheres, so that the clump loops (integration, placing members,
   // collecting their loads) walk the sphere arrays in order: with clumps left in insertion
   // order, a settled or flowing pile had each clump's members at a random place and those

@@ -29,6 +29,13 @@ bool Near(const WallPrimitive& p, Vec3 off, Vec3 x, double reach) {
   return Norm2(x - ClosestPoint(p, off, x, &f)) < reach * reach;
 }
 
+// The distance from x to the primitive (a plane's signed: negative behind it).
+double Distance(const WallPrimitive& p, Vec3 off, Vec3 x) {
+  if (p.kind == PrimitiveKind::kPlane) return Dot(x - (p.a + off), p.n);
+  TriangleFeature f;
+  return Norm(x - ClosestPoint(p, off, x, &f));
+}
+
 void Bounds(const WallPrimitive& p, Vec3 off, Vec3* lo, Vec3* hi) {
   Vec3 pts[4];
   int n = 0;
@@ -59,11 +66,15 @@ void Bounds(const WallPrimitive& p, Vec3 off, Vec3* lo, Vec3* hi) {
 void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, double skin,
                    const std::vector<WallPrimitive>& prims, const std::vector<Vec3>& wall_offset,
                    const std::vector<uint8_t>& wall_active, int threads, bool with_rolling,
-                   const NeighborList& old, NeighborList* out, WallGridCache* cache) {
+                   const NeighborList& old, NeighborList* out, WallGridCache* cache,
+                   double gap_reach, std::vector<double>* gap) {
   const int n = static_cast<int>(x.size());
   double r_max = 0;
   for (double v : r) r_max = std::max(r_max, v);
-  const double reach_max = r_max + skin;
+  // How far beyond a surface primitives are looked for: the skin, or the gaps' reach.
+  gap_reach = std::max(gap_reach, skin);
+  const double reach_max = r_max + (gap != nullptr ? gap_reach : skin);
+  if (gap != nullptr) gap->resize(n);
   WallGridCache local;
   WallGridCache& c = cache != nullptr ? *cache : local;
   bool same_offsets = c.wall_offset.size() == wall_offset.size();
@@ -148,20 +159,35 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
       row.clear();
       const double reach = r[i] + skin;
       const Vec3 xi = x[i];
+      // Listed within reach; the gap is the least distance beyond it (outside a tested box,
+      // or in no cell of the primitive, a primitive is farther than reach_max from x).
+      double gi = gap_reach;
+      auto consider = [&](int p) {
+        if (gap == nullptr) {
+          if (Near(prims[p], wall_offset[prims[p].wall], xi, reach)) row.push_back(p);
+          return;
+        }
+        const double d = Distance(prims[p], wall_offset[prims[p].wall], xi);
+        if (d < reach) {
+          row.push_back(p);
+        } else {
+          gi = std::min(gi, d - r[i]);
+        }
+      };
       for (const Tested& t : tested) {
         if (t.bounded && ((xi.x < t.lo.x) | (xi.x > t.hi.x) | (xi.y < t.lo.y) | (xi.y > t.hi.y) |
                           (xi.z < t.lo.z) | (xi.z > t.hi.z)))
           continue;
-        if (Near(prims[t.p], wall_offset[prims[t.p].wall], xi, reach)) row.push_back(t.p);
+        consider(t.p);
       }
       if (use_grid) {
         const auto it = grid.find(
             CellKey(GridIndex(x[i].x * inv_h), GridIndex(x[i].y * inv_h), GridIndex(x[i].z * inv_h)));
         if (it != grid.end())
-          for (int p : it->second)
-            if (Near(prims[p], wall_offset[prims[p].wall], x[i], reach)) row.push_back(p);
+          for (int p : it->second) consider(p);
         std::sort(row.begin(), row.end());
       }
+      if (gap != nullptr) (*gap)[i] = gi;
       counts[i] = static_cast<int>(row.size());
       mine.insert(mine.end(), row.begin(), row.end());
     }

@@ -31,10 +31,17 @@ struct WallGridCache {
 };
 
 // `cache` (optional) is reused when it matches this build's walls and reach.
+//
+// `gap` (optional) gets, per sphere, how far its surface is from the nearest active primitive
+// it is not listed with (at least `skin`, since closer ones are listed), capped at
+// `gap_reach`: a sphere cannot touch a primitive missing from its row before it has moved
+// (relative to the walls) by its gap. The search then looks `gap_reach` beyond each surface
+// instead of `skin`.
 void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, double skin,
                    const std::vector<WallPrimitive>& prims, const std::vector<Vec3>& wall_offset,
                    const std::vector<uint8_t>& wall_active, int threads, bool with_rolling,
-                   const NeighborList& old, NeighborList* out, WallGridCache* cache = nullptr);
+                   const NeighborList& old, NeighborList* out, WallGridCache* cache = nullptr,
+                   double gap_reach = 0, std::vector<double>* gap = nullptr);
 
 }  // namespace dem
 

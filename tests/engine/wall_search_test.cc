@@ -1,0 +1,136 @@
+// The sphere-wall candidate lists (worker/engine/wall_search.h) against brute force: every
+// (sphere, primitive) pair within r + skin is listed, and each sphere's wall gap is its
+// surface's distance to the nearest active primitive it is not listed with, capped at the
+// gaps' reach. Both with a few primitives tested against every sphere and with a mesh (more
+// than 16 finite primitives: the hashed grid).
+#include "worker/engine/wall_search.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+#include <vector>
+
+namespace dem {
+namespace {
+
+WallPrimitive Plane(Vec3 a, Vec3 n, int wall) {
+  WallPrimitive p;
+  p.kind = PrimitiveKind::kPlane;
+  p.wall = wall;
+  p.a = a;
+  p.n = n;
+  return p;
+}
+
+WallPrimitive Rectangle(Vec3 centre, Vec3 half_u, Vec3 half_v, int wall) {
+  WallPrimitive p;
+  p.kind = PrimitiveKind::kRectangle;
+  p.wall = wall;
+  p.a = centre;
+  p.b = half_u;
+  p.c = half_v;
+  p.n = Cross(half_u, half_v) * (1.0 / Norm(Cross(half_u, half_v)));
+  return p;
+}
+
+WallPrimitive Triangle(Vec3 a, Vec3 b, Vec3 c, int wall) {
+  WallPrimitive p;
+  p.kind = PrimitiveKind::kTriangle;
+  p.wall = wall;
+  p.a = a;
+  p.b = b;
+  p.c = c;
+  const Vec3 n = Cross(b - a, c - a);
+  p.n = n * (1.0 / Norm(n));
+  return p;
+}
+
+// A floor plane, a tilted rectangle, a vertical rectangle of an inactive wall and, with
+// `mesh`, a bumpy triangulated patch of 2 x 12 x 12 triangles.
+std::vector<WallPrimitive> Scene(bool mesh) {
+  std::vector<WallPrimitive> prims;
+  prims.push_back(Plane({0, 0, 0}, {0, 0, 1}, 0));
+  prims.push_back(Rectangle({0.01, 0.01, 0.012}, {0.008, 0, 0.002}, {0, 0.006, 0}, 1));
+  prims.push_back(Rectangle({-0.012, 0, 0.01}, {0, 0.01, 0}, {0, 0, 0.01}, 2));  // inactive
+  if (mesh) {
+    const int m = 12;
+    const double h = 0.003, z0 = 0.02;
+    auto z = [&](int i, int j) { return z0 + 0.001 * std::sin(1.3 * i) * std::cos(0.7 * j); };
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; j < m; ++j) {
+        const Vec3 a{-0.018 + i * h, -0.018 + j * h, z(i, j)};
+        const Vec3 b{-0.018 + (i + 1) * h, -0.018 + j * h, z(i + 1, j)};
+        const Vec3 c{-0.018 + (i + 1) * h, -0.018 + (j + 1) * h, z(i + 1, j + 1)};
+        const Vec3 d{-0.018 + i * h, -0.018 + (j + 1) * h, z(i, j + 1)};
+        prims.push_back(Triangle(a, b, c, 3));
+        prims.push_back(Triangle(a, c, d, 3));
+      }
+  }
+  return prims;
+}
+
+double Distance(const WallPrimitive& p, Vec3 x) {
+  if (p.kind == PrimitiveKind::kPlane) return Dot(x - p.a, p.n);
+  TriangleFeature f;
+  return Norm(x - ClosestPoint(p, {0, 0, 0}, x, &f));
+}
+
+void CheckAgainstBruteForce(bool mesh, int threads) {
+  const std::vector<WallPrimitive> prims = Scene(mesh);
+  const std::vector<Vec3> offsets(4, Vec3{0, 0, 0});
+  const std::vector<uint8_t> active = {1, 1, 0, 1};
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> ux(-0.02, 0.02), uz(-0.001, 0.03), ur(0.5e-3, 2e-3);
+  const int n = 4000;
+  std::vector<Vec3> x(n);
+  std::vector<double> r(n);
+  for (int i = 0; i < n; ++i) {
+    x[i] = {ux(rng), ux(rng), uz(rng)};
+    r[i] = ur(rng);
+  }
+  const double skin = 0.25e-3, gap_reach = 4 * skin;
+  NeighborList list;
+  std::vector<double> gap;
+  WallGridCache cache;
+  BuildWallList(x, r, skin, prims, offsets, active, threads, false, NeighborList{}, &list,
+                &cache, gap_reach, &gap);
+  ASSERT_EQ(gap.size(), static_cast<size_t>(n));
+  // The same rows without the gaps (the search reaching only the skin).
+  NeighborList plain;
+  BuildWallList(x, r, skin, prims, offsets, active, threads, false, NeighborList{}, &plain);
+  long listed = 0, gaps_below_cap = 0;
+  for (int i = 0; i < n; ++i) {
+    std::vector<int> expect;
+    double expect_gap = gap_reach;
+    for (int p = 0; p < static_cast<int>(prims.size()); ++p) {
+      if (!active[prims[p].wall]) continue;
+      const double d = Distance(prims[p], x[i]);
+      if (d < r[i] + skin) {
+        expect.push_back(p);
+      } else {
+        expect_gap = std::min(expect_gap, d - r[i]);
+      }
+    }
+    const std::vector<int> row(list.other.begin() + list.start[i],
+                               list.other.begin() + list.start[i + 1]);
+    const std::vector<int> plain_row(plain.other.begin() + plain.start[i],
+                                     plain.other.begin() + plain.start[i + 1]);
+    EXPECT_EQ(row, expect) << "sphere " << i;
+    EXPECT_EQ(plain_row, expect) << "sphere " << i;
+    EXPECT_NEAR(gap[i], expect_gap, 1e-12) << "sphere " << i;
+    EXPECT_GE(gap[i], skin * (1 - 1e-9)) << "sphere " << i;
+    listed += static_cast<long>(row.size());
+    gaps_below_cap += gap[i] < gap_reach;
+  }
+  // Not vacuous: many rows are filled, and many gaps lie between the skin and the cap.
+  EXPECT_GT(listed, n / 10);
+  EXPECT_GT(gaps_below_cap, n / 40);
+}
+
+TEST(WallSearchTest, FewPrimitivesMatchBruteForce) { CheckAgainstBruteForce(false, 1); }
+TEST(WallSearchTest, MeshOnTheGridMatchesBruteForce) { CheckAgainstBruteForce(true, 2); }
+
+}  // namespace
+}  // namespace dem
