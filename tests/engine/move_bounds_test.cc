@@ -125,6 +125,32 @@ TEST(MoveBoundsTest, AReferenceAtInfinityFailsEveryComparison) {
   EXPECT_FALSE(0.0 <= blocks.global().wall_slack);  // the walls' rule rebuilds too
 }
 
+// A body alone in its block (and no neighbours) bounds nothing, however its members move
+// apart (a clump spinning clear of the deposit); a second body in the block brings the box of
+// both back.
+TEST(MoveBoundsTest, ALoneBodysOwnSpreadBoundsNothing) {
+  const double side = 0.04;
+  MoveBlocks blocks;
+  blocks.Assign({{0.01, 0.01, 0.01}, {0.5, 0.5, 0.5}}, {1e-3, 1e-3}, side, 0.005, 1, 0, 2);
+  auto near = [&] {
+    blocks.Begin(1);
+    {
+      MoveBlocks::Adder add(&blocks, 0);
+      MoveBox spin;
+      spin.Add({1e-3, 0, 0});
+      spin.Add({-1e-3, 0, 0});
+      add.Add(0, spin, 1e-6);
+      MoveBox still;
+      still.Add({0, 0, 0});
+      add.Add(1, still, 0);
+    }
+    return blocks.NearBound(1);
+  };
+  EXPECT_EQ(near(), 0.0);
+  blocks.Assign({{0.01, 0.01, 0.01}, {0.02, 0.01, 0.01}}, {1e-3, 1e-3}, side, 0.005, 1, 0, 2);
+  EXPECT_NEAR(near(), 2e-3, 1e-15);
+}
+
 // The guarantee the engine relies on: when the blocks hold (largest |d| within far_limit and
 // NearBound within the skin), no pair of spheres of two bodies that was farther apart than
 // r_i + r_j + skin at the build touches now. Over shear flows, and not vacuous: in some

@@ -74,9 +74,13 @@ void MoveBlocks::Assign(const std::vector<Vec3>& ref, const std::vector<double>&
     }
     block_of_[u] = last_id;
   }
+  const size_t nb = cells_.size();
+  std::vector<int> units(nb, 0);
+  for (size_t u = 0; u < n; ++u) ++units[block_of_[u]];
+  shared_.resize(nb);
+  for (size_t b = 0; b < nb; ++b) shared_[b] = units[b] >= 2 ? 1 : 0;
   // The 13 forward neighbours of each block: (dz, dy, dx) > (0, 0, 0) lexicographically, so
   // that each neighbouring pair is looked at once.
-  const size_t nb = cells_.size();
   forward_.assign(13 * nb, -1);
   for (size_t b = 0; b < nb; ++b) {
     int q = 0;
@@ -107,7 +111,7 @@ double MoveBlocks::NearBound(int threads) {
   for (size_t b = 0; b < all.size(); ++b) {
     const double own = all[b].Diagonal();
     if (std::isnan(own)) return own;
-    worst = std::max(worst, own);
+    if (shared_[b]) worst = std::max(worst, own);
     for (int q = 0; q < 13; ++q) {
       const int o = forward_[13 * b + q];
       if (o < 0) continue;

@@ -167,7 +167,8 @@ class MoveBlocks {
     double first2_ = 0, second2_ = 0, slack_ = MoveBox::kInf;
   };
   // The largest diagonal of the box around the displacements of two neighbouring blocks (or
-  // of one), over all of them; NaN when some displacement is infinite. Also gathers every
+  // of one that holds two units or more: a lone clump's spinning members never meet each
+  // other), over all of them; NaN when some displacement is infinite. Also gathers every
   // block's into global().
   double NearBound(int threads);
   // After NearBound: every unit's displacements together (the global bounds).
@@ -192,6 +193,7 @@ class MoveBlocks {
   std::vector<double> wall_gap_;  // per unit
   std::vector<Key> cells_;     // per block
   std::vector<int> forward_;   // per block, 13 ids of its forward neighbours (-1: none)
+  std::vector<uint8_t> shared_;  // per block, 1 if it holds two units or more
   std::vector<int> table_;     // open-addressed hash of the blocks, -1 empty
   uint32_t mask_ = 0;
   int bits_ = 0;
