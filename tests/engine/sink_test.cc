@@ -220,6 +220,32 @@ TEST(SinkTest, ACheckpointAfterRemovalsContinuesBitForBit) {
   std::remove(path.c_str());
 }
 
+// A checkpoint taken right after a body was added mid-run (before the rebuild it forces: the
+// spheres' wall gaps are of the build before) is read back and continues bit for bit.
+TEST(SinkTest, ACheckpointRightAfterABodyIsAddedContinuesExactly) {
+  const std::string path = ::testing::TempDir() + "/sink_added.bin";
+  Scene a = Build(1, false);
+  a.sim->Run(100);
+  BodyInit late;
+  late.template_id = 0;
+  late.position = {0.0, 0.0, 0.02};
+  ASSERT_TRUE(a.sim->AddBody(late).ok());
+  ASSERT_TRUE(a.sim->SaveCheckpoint(path).ok());
+  a.sim->Run(300);
+  Scene b = Build(1, false);
+  const Status st = b.sim->LoadCheckpoint(path, /*bodies_added=*/true);
+  ASSERT_TRUE(st.ok()) << st.message();
+  b.sim->Run(300);
+  const Snapshot sa = a.sim->TakeSnapshot(), sb = b.sim->TakeSnapshot();
+  ASSERT_EQ(sa.bodies.size(), 32u);
+  ASSERT_EQ(sa.bodies.size(), sb.bodies.size());
+  for (size_t k = 0; k < sa.bodies.size(); ++k) {
+    EXPECT_EQ(sa.bodies[k].id, sb.bodies[k].id);
+    EXPECT_EQ(sa.bodies[k].position, sb.bodies[k].position);
+  }
+  std::remove(path.c_str());
+}
+
 // A corrupt body count cannot switch the checks off: 2^63 read as a long is negative, which
 // the reader takes for "any length".
 TEST(SinkTest, ACheckpointWithACorruptBodyCountIsRefused) {

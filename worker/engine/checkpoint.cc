@@ -214,7 +214,8 @@ Status Engine::SaveCheckpoint(const std::string& path) const {
   PutList(w, wall_pairs);
   w.PutVec(body_id);
   w.PutVec(removed);
-  w.PutVec(wall_gap);
+  // (None when bodies were added since the last build: their rebuild is due.)
+  w.PutVec(wall_gap.size() == s.size() ? wall_gap : std::vector<double>{});
   const bool ok = w.ok();
   if (std::fclose(f) != 0 || !ok) {
     std::remove(tmp.c_str());

@@ -138,6 +138,9 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     x_at_build.back() = {std::numeric_limits<double>::infinity(), 0, 0};
     for (NeighborList* l : {&pairs, &wall_pairs})
       while (!l->start.empty() && l->start.size() < s.size() + 1) l->start.push_back(l->start.back());
+    // The last thread's range takes the new spheres (their rows empty until the rebuild, which
+    // balances the threads again), so that a checkpoint taken before it is whole.
+    if (!thread_begin.empty()) thread_begin.back() = static_cast<int>(s.size());
     if (b.group < 0 || b.group > 1000)
       return Status::InvalidArgument("group must be in [0, 1000], got " + std::to_string(b.group));
     AddGroup(b.group);
