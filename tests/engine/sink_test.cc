@@ -27,9 +27,10 @@ struct Scene {
   std::map<int, double> falling_mass;  // by group
 };
 
-Scene Build(int threads, bool with_sink) {
+Scene Build(int threads, bool with_sink, double skin = 0) {
   SimulationOptions o;
   o.threads = threads;
+  o.skin = skin;
   Scene sc;
   sc.sim = std::make_unique<Simulation>(o);
   Simulation& sim = *sc.sim;
@@ -244,6 +245,26 @@ TEST(SinkTest, ACheckpointRightAfterABodyIsAddedContinuesExactly) {
     EXPECT_EQ(sa.bodies[k].position, sb.bodies[k].position);
   }
   std::remove(path.c_str());
+}
+
+// A checkpoint loaded into a set-up with another skin (its lists rebuilt at the next step) can
+// be saved and read back before that step.
+TEST(SinkTest, ACheckpointOfAnotherSkinCanBeSavedAgainBeforeItsRebuild) {
+  const std::string path = ::testing::TempDir() + "/sink_skin.bin",
+                    again = ::testing::TempDir() + "/sink_skin_again.bin";
+  Scene a = Build(1, false);
+  a.sim->Run(100);
+  ASSERT_TRUE(a.sim->SaveCheckpoint(path).ok());
+  Scene b = Build(1, false, 1.2345e-5);  // m: a tenth of the default or less
+  Status st = b.sim->LoadCheckpoint(path);
+  ASSERT_TRUE(st.ok()) << st.message();
+  ASSERT_TRUE(b.sim->SaveCheckpoint(again).ok());
+  Scene c = Build(1, false, 1.2345e-5);
+  st = c.sim->LoadCheckpoint(again);
+  EXPECT_TRUE(st.ok()) << st.message();
+  c.sim->Run(10);
+  std::remove(path.c_str());
+  std::remove(again.c_str());
 }
 
 // A corrupt body count cannot switch the checks off: 2^63 read as a long is negative, which

@@ -12,6 +12,8 @@
 #include <random>
 #include <vector>
 
+#include "worker/engine/simulation.h"
+
 namespace dem {
 namespace {
 
@@ -131,6 +133,41 @@ void CheckAgainstBruteForce(bool mesh, int threads) {
 
 TEST(WallSearchTest, FewPrimitivesMatchBruteForce) { CheckAgainstBruteForce(false, 1); }
 TEST(WallSearchTest, MeshOnTheGridMatchesBruteForce) { CheckAgainstBruteForce(true, 2); }
+
+// A floor removed before the start is in no row and in no sphere's gap; a new schedule that
+// brings it back mid-run must rebuild the lists, or a sphere falling towards it (its gap four
+// skins, the floor three below it) would pass through. The sphere (r 5 mm, skin 2.5 mm) starts
+// 7.5 mm above the floor at 0.3 m/s downwards; it must bounce off it.
+TEST(WallSearchTest, AWallBroughtBackMidRunIsFound) {
+  SimulationOptions o;
+  o.threads = 1;
+  Simulation sim(o);
+  Material m;
+  m.density = 2500;
+  m.shear_modulus = 1e7;
+  const int mat = sim.AddMaterial(m);
+  ClumpTemplate t;
+  t.spheres = {{Eigen::Vector3d::Zero(), 0.005}};
+  BodyInit b;
+  b.template_id = *sim.AddTemplate(t, mat);
+  b.position = {0, 0, 0.005 + 0.0075};
+  b.velocity = {0, 0, -0.3};
+  ASSERT_TRUE(sim.AddBody(b).ok());
+  const int floor = sim.AddRectangle("floor", {0, 0, 0}, {0.05, 0, 0}, {0, 0.05, 0}, mat);
+  WallMotion gone;
+  gone.remove_at = 0;
+  ASSERT_TRUE(sim.SetWallMotion(floor, gone).ok());
+  ASSERT_TRUE(sim.Initialize().ok());
+  sim.Run(2);
+  ASSERT_TRUE(sim.SetWallMotion(floor, WallMotion{}).ok());  // back, for good
+  double lowest = 1;
+  for (int k = 0; k < 3000; ++k) {
+    sim.Step();
+    lowest = std::min(lowest, sim.TakeSnapshot().bodies[0].position.z());
+  }
+  EXPECT_GT(lowest, 0.004);  // m: an overlap under 1 mm, not through the floor
+  EXPECT_GT(sim.TakeSnapshot().bodies[0].position.z(), 0.004);
+}
 
 }  // namespace
 }  // namespace dem

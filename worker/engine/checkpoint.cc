@@ -385,9 +385,12 @@ Status Engine::LoadCheckpoint(const std::string& path, bool bodies_added) {
   ResetPairBuffers(n);
   // Lists built with another skin (a set-up with other options) are not valid for this one's:
   // every sphere counts as moved, so the next step rebuilds them (histories kept).
-  if (saved_skin != skin)
+  // The gaps were of that skin too: none, until that rebuild.
+  if (saved_skin != skin) {
     std::fill(x_at_build.begin(), x_at_build.end(),
               Vec3{std::numeric_limits<double>::infinity(), 0, 0});
+    wall_gap.clear();
+  }
   move_blocks.Invalidate();  // assigned again from the loaded x_at_build
   UpdateWalls(time);
   return Status::Ok();

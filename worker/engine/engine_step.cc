@@ -95,7 +95,11 @@ Engine::RebuildCause Engine::NeedsRebuild() const {
   double wall_move = 0.0;
   for (size_t w = 0; w < walls.size(); ++w)
     wall_move = std::max(wall_move, Norm(wall_offset[w] - wall_offset_at_build[w]));
-  return wall_move <= moves.wall_slack ? RebuildCause::kNone : RebuildCause::kWalls;
+  // (A periodic box keeps the one-skin rule: a rebuild is also what puts bodies back into
+  // the box, and walls are not copied across its faces: a floor spanning the box must not
+  // lose a body that has drifted past a face by more than a skin.)
+  const double slack = periodic.any() ? skin - moves.Largest() : moves.wall_slack;
+  return wall_move <= slack ? RebuildCause::kNone : RebuildCause::kWalls;
 }
 
 void Engine::Rebuild() {

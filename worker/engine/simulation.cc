@@ -166,6 +166,10 @@ Status Simulation::SetWallMotion(int wall, const WallMotion& motion) {
     return Status::InvalidArgument("wall " + std::to_string(wall) + " does not exist");
   DEM_RETURN_IF_ERROR(motion.Validate().WithPrefix("wall " + engine_->walls[wall].name));
   engine_->walls[wall].motion = motion;
+  // Mid-run, the lists are rebuilt at the next step: a wall the new schedule brings back (a
+  // later remove_at) is in no row and in no sphere's wall gap.
+  if (engine_->initialized && !engine_->x_at_build.empty())
+    engine_->x_at_build[0] = {std::numeric_limits<double>::infinity(), 0, 0};
   return Status::Ok();
 }
 

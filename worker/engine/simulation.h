@@ -161,6 +161,7 @@ class Simulation {
   // Six rectangles on the faces of an axis-aligned box [lo, hi]; `open_top` omits the z = hi face.
   int AddBox(const std::string& name, Vec3 lo, Vec3 hi, int material, bool open_top);
   int AddMesh(const std::string& name, const TriangleMesh& mesh, int material);
+  // Before or after Initialize (after: the lists are rebuilt at the next step).
   Status SetWallMotion(int wall, const WallMotion& motion);
   // Before or after Initialize; returns the sink's index.
   Result<int> AddSink(const Sink& sink);
