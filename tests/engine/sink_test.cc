@@ -267,6 +267,24 @@ TEST(SinkTest, ACheckpointOfAnotherSkinCanBeSavedAgainBeforeItsRebuild) {
   std::remove(again.c_str());
 }
 
+// A body refused mid-run (its group out of range) is not added at all.
+TEST(SinkTest, ABodyRefusedMidRunLeavesTheSimulationAsItWas) {
+  Scene a = Build(1, false);
+  a.sim->Run(10);
+  const int n = a.sim->num_bodies(), spheres = a.sim->num_spheres();
+  BodyInit bad;
+  bad.template_id = 0;
+  bad.position = {0, 0, 0.03};
+  bad.group = 5000;
+  const Result<int> id = a.sim->AddBody(bad);
+  ASSERT_FALSE(id.ok());
+  EXPECT_NE(id.status().message().find("group"), std::string::npos);
+  EXPECT_EQ(a.sim->num_bodies(), n);
+  EXPECT_EQ(a.sim->num_spheres(), spheres);
+  a.sim->Run(10);
+  EXPECT_EQ(a.sim->TakeSnapshot().bodies.size(), static_cast<size_t>(n));
+}
+
 // A corrupt body count cannot switch the checks off: 2^63 read as a long is negative, which
 // the reader takes for "any length".
 TEST(SinkTest, ACheckpointWithACorruptBodyCountIsRefused) {

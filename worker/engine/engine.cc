@@ -60,6 +60,9 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     return Status::InvalidArgument("material " + std::to_string(b.material) + " does not exist");
   if (!b.position.allFinite() || !b.velocity.allFinite() || !b.angular_velocity.allFinite())
     return Status::InvalidArgument("body position and velocities must be finite");
+  // (Checked before anything is added: a refused body leaves the simulation as it was.)
+  if (initialized && (b.group < 0 || b.group > 1000))
+    return Status::InvalidArgument("group must be in [0, 1000], got " + std::to_string(b.group));
   const PreparedClump& pc = templates[b.template_id];
   // Mass properties follow the body's own material density.
   const double rho = materials.material(b.material).density;
@@ -141,8 +144,6 @@ Result<int> Engine::AddBody(const BodyInit& b) {
     // The last thread's range takes the new spheres (their rows empty until the rebuild, which
     // balances the threads again), so that a checkpoint taken before it is whole.
     if (!thread_begin.empty()) thread_begin.back() = static_cast<int>(s.size());
-    if (b.group < 0 || b.group > 1000)
-      return Status::InvalidArgument("group must be in [0, 1000], got " + std::to_string(b.group));
     AddGroup(b.group);
   }
   return id;
