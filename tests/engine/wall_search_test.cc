@@ -17,60 +17,32 @@
 namespace dem {
 namespace {
 
-WallPrimitive Plane(Vec3 a, Vec3 n, int wall) {
-  WallPrimitive p;
-  p.kind = PrimitiveKind::kPlane;
-  p.wall = wall;
-  p.a = a;
-  p.n = n;
-  return p;
-}
-
-WallPrimitive Rectangle(Vec3 centre, Vec3 half_u, Vec3 half_v, int wall) {
-  WallPrimitive p;
-  p.kind = PrimitiveKind::kRectangle;
-  p.wall = wall;
-  p.a = centre;
-  p.b = half_u;
-  p.c = half_v;
-  p.n = Cross(half_u, half_v) * (1.0 / Norm(Cross(half_u, half_v)));
-  return p;
-}
-
-WallPrimitive Triangle(Vec3 a, Vec3 b, Vec3 c, int wall) {
-  WallPrimitive p;
-  p.kind = PrimitiveKind::kTriangle;
-  p.wall = wall;
-  p.a = a;
-  p.b = b;
-  p.c = c;
-  const Vec3 n = Cross(b - a, c - a);
-  p.n = n * (1.0 / Norm(n));
-  return p;
-}
-
 // A floor plane, a tilted rectangle, a vertical rectangle of an inactive wall and, with
-// `mesh`, a bumpy triangulated patch of 2 x 12 x 12 triangles.
+// `mesh`, a bumpy triangulated patch of 2 x 12 x 12 triangles: the primitives as the engine
+// makes them from its walls (walls 0-3 in that order).
 std::vector<WallPrimitive> Scene(bool mesh) {
-  std::vector<WallPrimitive> prims;
-  prims.push_back(Plane({0, 0, 0}, {0, 0, 1}, 0));
-  prims.push_back(Rectangle({0.01, 0.01, 0.012}, {0.008, 0, 0.002}, {0, 0.006, 0}, 1));
-  prims.push_back(Rectangle({-0.012, 0, 0.01}, {0, 0.01, 0}, {0, 0, 0.01}, 2));  // inactive
+  Simulation sim;
+  const int mat = sim.AddMaterial(Material{});
+  sim.AddPlane("floor", {0, 0, 0}, {0, 0, 1}, mat);
+  sim.AddRectangle("tilted", {0.01, 0.01, 0.012}, {0.008, 0, 0.002}, {0, 0.006, 0}, mat);
+  sim.AddRectangle("inactive", {-0.012, 0, 0.01}, {0, 0.01, 0}, {0, 0, 0.01}, mat);
   if (mesh) {
     const int m = 12;
     const double h = 0.003, z0 = 0.02;
-    auto z = [&](int i, int j) { return z0 + 0.001 * std::sin(1.3 * i) * std::cos(0.7 * j); };
-    for (int i = 0; i < m; ++i)
-      for (int j = 0; j < m; ++j) {
-        const Vec3 a{-0.018 + i * h, -0.018 + j * h, z(i, j)};
-        const Vec3 b{-0.018 + (i + 1) * h, -0.018 + j * h, z(i + 1, j)};
-        const Vec3 c{-0.018 + (i + 1) * h, -0.018 + (j + 1) * h, z(i + 1, j + 1)};
-        const Vec3 d{-0.018 + i * h, -0.018 + (j + 1) * h, z(i, j + 1)};
-        prims.push_back(Triangle(a, b, c, 3));
-        prims.push_back(Triangle(a, c, d, 3));
+    TriangleMesh patch;
+    for (int j = 0; j <= m; ++j)
+      for (int i = 0; i <= m; ++i)
+        patch.vertices.push_back({-0.018 + i * h, -0.018 + j * h,
+                                  z0 + 0.001 * std::sin(1.3 * i) * std::cos(0.7 * j)});
+    auto id = [m](int i, int j) { return j * (m + 1) + i; };
+    for (int j = 0; j < m; ++j)
+      for (int i = 0; i < m; ++i) {
+        patch.triangles.push_back({id(i, j), id(i + 1, j), id(i + 1, j + 1)});
+        patch.triangles.push_back({id(i, j), id(i + 1, j + 1), id(i, j + 1)});
       }
+    sim.AddMesh("patch", patch, mat);
   }
-  return prims;
+  return sim.primitives();
 }
 
 double Distance(const WallPrimitive& p, Vec3 x) {
