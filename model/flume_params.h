@@ -42,9 +42,11 @@ struct FlumeParams {
   double barrier_height_m = 0.1;
 
   // --- how the case is run ---
-  // Time step as a fraction of the Rayleigh time of the fine base sphere (0.2 = the engine's
-  // default). The paper's dt (6.26616e-5 s) is not stable at G = 1 GPa; see DESIGN §3.
-  double rayleigh_fraction = 0.2;
+  // Time step as a fraction of the Rayleigh time of the fine base sphere (the engine's default
+  // is 0.2; the flume's 0.3 since session 22: with the contact onset time the deposits agree
+  // with 0.1 and 0.2 within the replicates' scatter in a third fewer steps, docs/flume.md
+  // "Time step"). The paper's dt (6.26616e-5 s) is not stable at G = 1 GPa; see DESIGN §3.
+  double rayleigh_fraction = 0.3;
   // The fill is inserted without overlaps into the box lengthened upslope by this factor (a
   // random loose insertion cannot hold the whole mass in the box itself) and slides down
   // against the gate while it settles; the lid keeps it under box_height_m.

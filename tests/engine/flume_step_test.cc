@@ -1,5 +1,5 @@
-// The flume's time step (FlumeParams::rayleigh_fraction: 0.2 of the fine sphere's Rayleigh
-// time; 0.3 tried in session 20, docs/flume.md "Time step") on the flume's own grains and
+// The flume's time step (FlumeParams::rayleigh_fraction: 0.3 of the fine sphere's Rayleigh
+// time since session 22, 0.2 before; docs/flume.md "Time step") on the flume's own grains and
 // speeds, against the same impacts at a step 40-60x smaller: what the step costs in accuracy
 // where the flow is fastest. Table 1's fine sphere (r = 2 mm, 2100 kg/m^3, nu 0.26) at the
 // standard preset's G = 10 MPa, e = 0.40, mu 0.42, mu_r 0.05, at relative speeds of 0.5 to
