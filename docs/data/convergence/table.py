@@ -6,6 +6,9 @@ medium and standard: one result.json per case in medium_SLOPE_STONE_rR/ and
 standard_SLOPE_STONE_rR/ (until it reruns, standard 45/30 is ../standard_45_30/, session 9).
 Prints a markdown table per case: mean +- sample sd (n) of each scalar, and Table 2's angles.
 Run: python3 docs/data/convergence/table.py
+
+With --set s22 (session 22: the contact onset time, the flume's step 0.3 T_R): quick from
+../paper_grid_quick_3rep_s22.csv, medium and standard from s22/medium_*/ and s22/standard_*/.
 """
 import csv
 import glob
@@ -13,6 +16,7 @@ import json
 import math
 import os
 import statistics
+import sys
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 DATA = os.path.dirname(HERE)
@@ -33,10 +37,13 @@ def num(v):
     return x if math.isfinite(x) else None
 
 
-def quick(slope, stone):
-    rows = list(csv.DictReader(open(os.path.join(DATA, "paper_grid_quick_3rep_s12.csv"))))
+def quick(slope, stone, grid):
+    rows = list(csv.DictReader(line for line in open(os.path.join(DATA, grid))
+                               if not line.startswith("#")))
     out = []
     for r in rows:
+        if r.get("state", "succeeded") != "succeeded":
+            continue
         if float(r["slope_deg"]) == slope and float(r["stone_pct"]) == stone:
             d = {k: num(r.get(k)) for k, _, _ in SCALARS}
             a, b = d["angle_pos_x_deg"], d["angle_neg_x_deg"]
@@ -64,13 +71,19 @@ def cell(values, digits):
 
 
 def main():
+    args = sys.argv[1:]
+    if args not in ([], ["--set", "s22"]):
+        sys.exit("usage: table.py [--set s22]")
+    grid, base = "paper_grid_quick_3rep_s12.csv", HERE
+    if args:
+        grid, base = "paper_grid_quick_3rep_s22.csv", os.path.join(HERE, "s22")
     for slope, stone in CASES:
         groups = {
-            "quick": quick(slope, stone),
-            "medium": results(os.path.join(HERE, f"medium_{slope}_{stone}_r*", "result.json")),
-            "standard": results(os.path.join(HERE, f"standard_{slope}_{stone}_r*", "result.json")),
+            "quick": quick(slope, stone, grid),
+            "medium": results(os.path.join(base, f"medium_{slope}_{stone}_r*", "result.json")),
+            "standard": results(os.path.join(base, f"standard_{slope}_{stone}_r*", "result.json")),
         }
-        if (slope, stone) == (45, 30) and not groups["standard"]:
+        if (slope, stone) == (45, 30) and not groups["standard"] and not args:
             groups["standard"] = results(os.path.join(DATA, "standard_45_30", "result.json"))
         print(f"\n| {slope}° / {stone} % | quick | medium | standard | paper |")
         print("|---|---|---|---|---|")
