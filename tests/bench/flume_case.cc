@@ -17,12 +17,6 @@ namespace {
 namespace fs = std::filesystem;
 using Clock = std::chrono::steady_clock;
 
-uint64_t Fnv1a(const std::string& s) {
-  uint64_t h = 0xcbf29ce484222325ull;
-  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
-  return h;
-}
-
 // Puts the scene's wall schedules on the engine clock with the gate opening at t0 (as the
 // runner does when settling ends).
 Status StartRun(const scene::BuiltScene& b, double t0) {
@@ -102,7 +96,7 @@ Result<FlumeBench> PrepareFlume(const FlumeBenchOptions& o) {
   }
   char name[160];
   std::snprintf(name, sizeof name, "flume-%s-s%g-c%g-r%d-%016" PRIx64, o.spec.preset.c_str(),
-                o.spec.slope_deg, o.spec.stone_pct, o.spec.replicate, Fnv1a(key));
+                o.spec.slope_deg, o.spec.stone_pct, o.spec.replicate, scenario::Fnv1a64(key));
   const bool cache = !o.cache_dir.empty();
   const std::string base = cache ? o.cache_dir + "/" + name : std::string();
   char after_ms[32];

@@ -1,8 +1,8 @@
 // The paper's flume as a benchmark: a case's fill built and settled, the gate opened, the flow
 // run to `after` seconds past the gate; the state there is what dem-bench flume times steps
 // from. The settled fill and the state after the gate are engine checkpoints cached under
-// `cache_dir`, named by the case and keyed by CaseResumeKey (case, preset, overrides and
-// engine build), so that the first run of a build pays for them once.
+// `cache_dir`, named by the case and keyed by CaseResumeKey (case, preset, resolved
+// parameters and engine build), so that the first run of a build pays for them once.
 #ifndef DEMSVC_TESTS_BENCH_FLUME_CASE_H_
 #define DEMSVC_TESTS_BENCH_FLUME_CASE_H_
 

@@ -113,6 +113,32 @@ TEST(CaseSpecTest, ErrorsNameTheFieldAndRange) {
   EXPECT_FALSE(LooksLikeCase(R"({"materials": []})"));
 }
 
+
+// A resume point's key follows what the case resolves to: an override that restates the
+// preset's value is the same run, any parameter moved is another (so a build whose version
+// string does not change with its code, a dirty tree, cannot resume a point made under other
+// defaults).
+TEST(CaseSpecTest, TheResumeKeyFollowsTheResolvedParameters) {
+  CaseSpec a;
+  a.preset = "standard";
+  const FlumeParams standard = FindPreset("standard")->params;
+  CaseSpec same = a;
+  same.overrides = {{"rayleigh_fraction", standard.rayleigh_fraction},
+                    {"shear_modulus_pa", standard.shear_modulus_pa}};
+  EXPECT_EQ(CaseResumeKey(a), CaseResumeKey(same));
+  int moved = 0;
+  for (const auto& [name, value] : ParamList(standard)) {
+    CaseSpec b = a;
+    b.overrides = {{name, value == 0 ? 1 : value * 1.01}};
+    if (!b.Params().ok()) continue;  // e.g. a 0/1 switch or a range's edge: not a case
+    EXPECT_NE(CaseResumeKey(a), CaseResumeKey(b)) << name;
+    ++moved;
+  }
+  EXPECT_GT(moved, 25);
+  CaseSpec other_replicate = a;
+  other_replicate.replicate = 1;
+  EXPECT_NE(CaseResumeKey(a), CaseResumeKey(other_replicate));
+}
 TEST(FlumeTest, CoarseFineVolumeRatioIs46Point9) {
   Result<ParticleShapes> s = MakeParticleShapes(FlumeParams{});
   ASSERT_TRUE(s.ok()) << s.status().message();

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <string_view>
 #include <type_traits>
 
 #include "worker/analysis/force_pdf.h"
@@ -30,15 +31,36 @@ analysis::DepositOptions FlumeDepositOptions(const FlumeParams& p) {
   return o;
 }
 
+uint64_t Fnv1a64(std::string_view s) {
+  uint64_t h = 0xcbf29ce484222325ull;
+  for (unsigned char c : s) h = (h ^ c) * 0x100000001b3ull;
+  return h;
+}
+
 std::string CaseResumeKey(const CaseSpec& spec) {
-  char buf[160];
+  char buf[192];
   std::snprintf(buf, sizeof buf, "slope %.17g stone %.17g replicate %d preset %s seed %llu",
                 spec.slope_deg, spec.stone_pct, spec.replicate, spec.preset.c_str(),
                 static_cast<unsigned long long>(spec.PackingSeed()));
   std::string key = buf;
-  for (const auto& [name, value] : spec.overrides) {
-    std::snprintf(buf, sizeof buf, " %s=%.17g", name.c_str(), value);
+  // Every parameter the case resolves to (preset, overrides and the code's defaults), not the
+  // overrides alone: a build whose version string does not change with its code (a dirty
+  // tree, a fixed DEMSVC_VERSION_OVERRIDE) must not resume a point made under other defaults.
+  Result<FlumeParams> params = spec.Params();
+  if (params.ok()) {
+    std::string list;
+    for (const auto& [name, value] : ParamList(*params)) {
+      std::snprintf(buf, sizeof buf, "%s=%.17g;", name.c_str(), value);
+      list += buf;
+    }
+    std::snprintf(buf, sizeof buf, " params %016llx",
+                  static_cast<unsigned long long>(Fnv1a64(list)));
     key += buf;
+  } else {
+    for (const auto& [name, value] : spec.overrides) {
+      std::snprintf(buf, sizeof buf, " %s=%.17g", name.c_str(), value);
+      key += buf;
+    }
   }
   return key + " engine " + EngineVersion();
 }

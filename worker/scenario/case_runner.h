@@ -13,10 +13,12 @@
 #ifndef DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_
 #define DEMSVC_WORKER_SCENARIO_CASE_RUNNER_H_
 
+#include <cstdint>
 #include <cstdio>
 #include <functional>
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "worker/analysis/deposit.h"
@@ -44,8 +46,12 @@ struct CaseRunOptions {
   bool resume_key_must_match = true;
 };
 
-// The fingerprint of a case's resume points: the case and the engine build.
+// The fingerprint of a case's resume points: the case (slope, stone, replicate, preset, seed),
+// a hash of every parameter it resolves to, and the engine build. Two specs that resolve to
+// the same parameters (an override equal to the preset's value, or none) share it.
 std::string CaseResumeKey(const CaseSpec& spec);
+// 64-bit FNV-1a of `s` (the key's parameter hash; the flume bench names its cache files by it).
+uint64_t Fnv1a64(std::string_view s);
 
 struct CaseResult {
   StopReason stop_reason = StopReason::kMaxTime;  // at rest, max time or interrupted (then
