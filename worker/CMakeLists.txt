@@ -8,10 +8,11 @@ target_link_libraries(dem_engine PUBLIC dem_model Eigen3::Eigen OpenMP::OpenMP_C
 # that an AVX-sized vector changes the ABI on a non-AVX build does not apply.
 target_compile_options(dem_engine PRIVATE -fno-math-errno -Wno-psabi)
 # The contact loop and the clump motion are compiled for SSE2, AVX2 and AVX-512 and picked at
-# run time; no FMA contraction there, so that every width (and every worker's CPU) gives the
-# same bits.
+# run time, the neighbour list's candidate scan for AVX-512 beside the scalar one; no FMA
+# contraction there, so that every width (and every worker's CPU) gives the same bits.
 set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/engine/pair_forces.cc
                             ${CMAKE_CURRENT_SOURCE_DIR}/engine/clump_motion.cc
+                            ${CMAKE_CURRENT_SOURCE_DIR}/engine/neighbor_list.cc
                             PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 # The scene format: JSON, the scene parser and a scene's rules as the service takes it

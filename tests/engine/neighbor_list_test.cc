@@ -1,7 +1,8 @@
 // The sphere-sphere neighbour list against a brute-force search over all pairs: the same pairs,
 // each under the same owner, rows ascending, for a compact pile (dense cell index) and a
-// spread-out cloud (hashed cells), with two size levels and clumps; and contact histories
-// carried over a rebuild in which a pair changes owner.
+// spread-out cloud (hashed cells), with two size levels and clumps, by the scalar candidate
+// scan and by the AVX-512 one where this CPU has it; and contact histories carried over a
+// rebuild in which a pair changes owner.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -75,20 +76,29 @@ std::vector<std::vector<int>> BruteForce(const Cloud& c, double skin) {
 }
 
 void ExpectSameAsBruteForce(const Cloud& c, double skin, int threads) {
-  NeighborList list;
-  BuildSphereList(c.x, c.r, c.clump, skin, threads, false, NeighborList{}, &list);
   const auto want = BruteForce(c, skin);
   const int n = static_cast<int>(c.x.size());
-  ASSERT_EQ(list.start.size(), static_cast<size_t>(n + 1));
-  size_t pairs = 0;
-  for (int i = 0; i < n; ++i) {
-    const std::vector<int> got(list.other.begin() + list.start[i],
-                               list.other.begin() + list.start[i + 1]);
-    ASSERT_EQ(got, want[i]) << "owner " << i;
-    pairs += got.size();
+  for (SimdLevel simd : {SimdLevel::kSse2, SimdLevel::kAvx512}) {
+    if (!SimdAvailable(simd)) {
+      std::printf("  (no %s scan on this CPU or build)\n", SimdName(simd));
+      continue;
+    }
+    SCOPED_TRACE(SimdName(simd));
+    NeighborList list;
+    BuildSphereList(c.x, c.r, c.clump, skin, threads, false, NeighborList{}, &list, nullptr,
+                    simd);
+    ASSERT_EQ(list.start.size(), static_cast<size_t>(n + 1));
+    size_t pairs = 0;
+    for (int i = 0; i < n; ++i) {
+      const std::vector<int> got(list.other.begin() + list.start[i],
+                                 list.other.begin() + list.start[i + 1]);
+      ASSERT_EQ(got, want[i]) << "owner " << i;
+      pairs += got.size();
+    }
+    std::printf("  %d spheres, %d threads, %s scan: %zu pairs, as brute force\n", n, threads,
+                SimdName(simd), pairs);
+    EXPECT_GT(pairs, static_cast<size_t>(n / 4));  // dense enough to test something
   }
-  std::printf("  %d spheres, %d threads: %zu pairs, as brute force\n", n, threads, pairs);
-  EXPECT_GT(pairs, static_cast<size_t>(n / 4));  // the cloud is dense enough to test something
 }
 
 TEST(NeighborListTest, CompactPileMatchesBruteForce) {

@@ -120,7 +120,7 @@ void Engine::Rebuild() {
     BuildPeriodicSphereList();
   } else {
     BuildSphereList(x, r, s.clump, skin, threads, with_rolling, spare_pairs, &pairs,
-                    &list_scratch);
+                    &list_scratch, simd);
   }
   std::swap(spare_wall_pairs, wall_pairs);
   BuildWallList(x, r, skin, prims, wall_offset, wall_active, threads, with_rolling,
@@ -183,7 +183,7 @@ void Engine::BuildPeriodicSphereList() {
         }
   }
   BuildSphereList(ghost_x, ghost_r, ghost_clump, skin, threads, with_rolling, no_pairs,
-                  &ghost_pairs, &list_scratch);
+                  &ghost_pairs, &list_scratch, simd);
   // Fold: a pair of two real spheres stays; a pair of a real sphere p and a ghost of q is the
   // pair p-q through a face, found twice (p with q's ghost, q with p's): kept once, when
   // p < q, in p's row. Pairs of two ghosts are copies of pairs already found.

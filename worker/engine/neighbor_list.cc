@@ -8,6 +8,14 @@
 #include <memory>
 
 #include "worker/engine/clamped_floor.h"
+#include "worker/engine/simd_dispatch.h"
+
+// The candidate scan in AVX-512 beside the scalar one: in the generic x86-64 GCC build
+// (picked at run time) and in a GCC build for a CPU that has it.
+#if defined(DEMSVC_DISPATCH_X86) || (defined(__AVX512F__) && defined(__AVX512VL__) && \
+                                     defined(__AVX512DQ__) && !defined(__clang__))
+#define DEMSVC_WIDE_SCAN 1
+#endif
 
 namespace dem {
 namespace {
@@ -55,14 +63,13 @@ struct Level {
   // Items: members by cell.
   std::vector<int> item_cell;     // the cell of each item
   std::vector<int> item_count;    // BuildSphereList's row length of each item
-  // Each item's coordinates, radius, clump and sphere in one record: the half-shell search
-  // reads a run of items per neighbouring cell, and at 452k spheres those runs lie anywhere in
-  // memory: one cache line per candidate instead of one in each of six arrays.
-  struct Item {
-    double x, y, z, r;
-    int clump, sphere;
-  };
-  std::vector<Item> items;
+  // Each item's coordinates, radius, clump and sphere, an array each: the search reads runs
+  // of items (the cells of a row), and a run's x, y, z and r go into vector lanes by plain
+  // loads (ScanWide). (One 40-byte record per item, which the scalar loop read in one
+  // cache line, could only be gathered.)
+  std::vector<double> ix, iy, iz, ir;
+  std::vector<int> iclump, isphere;
+  size_t size() const { return isphere.size(); }
 
   Cell CellOf(Vec3 p) const {
     return {CellIndex(p.x * inv_cell), CellIndex(p.y * inv_cell), CellIndex(p.z * inv_cell)};
@@ -186,14 +193,39 @@ struct Level {
     const size_t nc = count.size();
     cell_start.assign(nc + 1, 0);
     for (size_t c = 0; c < nc; ++c) cell_start[c + 1] = cell_start[c] + count[c];
-    fill.assign(cell_start.begin(), cell_start.end() - 1);
+    fill.resize(nc);
     item_cell.resize(nm);
-    items.resize(nm);
-    for (size_t k = 0; k < nm; ++k) {
-      const int pos = fill[member_cell[k]]++;
-      const int i = members[k];
-      item_cell[pos] = member_cell[k];
-      items[pos] = {x[i].x, x[i].y, x[i].z, r[i], clump[i], i};
+    for (auto* v : {&ix, &iy, &iz, &ir}) v->resize(nm);
+    iclump.resize(nm);
+    isphere.resize(nm);
+    // The scatter into item order in parallel: each thread places the members of its own run
+    // of cells (runs of about equal item counts), reading every member in order, so that a
+    // cell's items stay in ascending sphere order as in a serial pass (the six arrays' scatter
+    // was most of a serial binning: 14 ms of a full-scale build).
+#pragma omp parallel num_threads(threads)
+    {
+      const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
+      auto cell_at = [&](int t) -> int {
+        if (t >= nt) return static_cast<int>(nc);
+        const int target = static_cast<int>(static_cast<long>(nm) * t / nt);
+        return static_cast<int>(std::lower_bound(cell_start.begin(), cell_start.begin() + nc,
+                                                 target) - cell_start.begin());
+      };
+      const int c0 = cell_at(tid), c1 = cell_at(tid + 1);
+      for (int c = c0; c < c1; ++c) fill[c] = cell_start[c];
+      for (size_t k = 0; k < nm; ++k) {
+        const int c = member_cell[k];
+        if (c < c0 || c >= c1) continue;
+        const int pos = fill[c]++;
+        const int i = members[k];
+        item_cell[pos] = c;
+        ix[pos] = x[i].x;
+        iy[pos] = x[i].y;
+        iz[pos] = x[i].z;
+        ir[pos] = r[i];
+        iclump[pos] = clump[i];
+        isphere[pos] = i;
+      }
     }
     if (dense) return;
     // The forward half-shell in ForForward's dense order: (+1, 0, 0), then y + 1 with
@@ -210,6 +242,80 @@ struct Level {
     }
   }
 };
+
+// The sphere a row is searched for.
+struct Probe {
+  double x, y, z, r, skin;
+  int clump;  // -1: a free sphere
+};
+
+// Appends to out[m..] the spheres of items [p0, p1) of `lv` closer to `o` than o.r + r +
+// skin and not of o's clump; returns the new count. out must hold m + p1 - p0 + 8 entries.
+// Branch-free: whether a candidate is near is a coin toss.
+inline int ScanScalar(const Level& lv, int p0, int p1, const Probe& o, int* __restrict out,
+                      int m) {
+  const double* __restrict x = lv.ix.data();
+  const double* __restrict y = lv.iy.data();
+  const double* __restrict z = lv.iz.data();
+  const double* __restrict r = lv.ir.data();
+  const int* __restrict cl = lv.iclump.data();
+  const int* __restrict sp = lv.isphere.data();
+  for (int p = p0; p < p1; ++p) {
+    const double dx = o.x - x[p], dy = o.y - y[p], dz = o.z - z[p];
+    const double cut = o.r + r[p] + o.skin;
+    const bool same_clump = o.clump >= 0 && cl[p] == o.clump;
+    out[m] = sp[p];
+    m += (dx * dx + dy * dy + dz * dz < cut * cut) & !same_clump;
+  }
+  return m;
+}
+
+#if defined(DEMSVC_WIDE_SCAN)
+#pragma GCC push_options
+#pragma GCC target("avx512f,avx512vl,avx512dq")
+// ScanScalar eight candidates to an instruction (AVX-512), the same list: the same IEEE
+// operations in the same order (this file is built without FMA contraction), the near ones
+// packed by a compress into the row. A run is mostly one iteration (a row of three fine cells
+// holds about six items); the lanes past its end are masked off in the loads.
+[[gnu::noinline]] int ScanWide(const Level& lv, int p0, int p1, const Probe& o,
+                               int* __restrict out, int m) {
+  const __m512d ox = _mm512_set1_pd(o.x), oy = _mm512_set1_pd(o.y), oz = _mm512_set1_pd(o.z);
+  const __m512d orr = _mm512_set1_pd(o.r), osk = _mm512_set1_pd(o.skin);
+  const __m256i oc = _mm256_set1_epi32(o.clump);
+  const bool in_clump = o.clump >= 0;
+  for (int p = p0; p < p1; p += 8) {
+    const int left = p1 - p;
+    const __mmask8 live = left >= 8 ? 0xFF : static_cast<__mmask8>((1u << left) - 1);
+    const __m512d dx = _mm512_sub_pd(ox, _mm512_maskz_loadu_pd(live, lv.ix.data() + p));
+    const __m512d dy = _mm512_sub_pd(oy, _mm512_maskz_loadu_pd(live, lv.iy.data() + p));
+    const __m512d dz = _mm512_sub_pd(oz, _mm512_maskz_loadu_pd(live, lv.iz.data() + p));
+    const __m512d cut =
+        _mm512_add_pd(_mm512_add_pd(orr, _mm512_maskz_loadu_pd(live, lv.ir.data() + p)), osk);
+    const __m512d d2 = _mm512_add_pd(_mm512_add_pd(_mm512_mul_pd(dx, dx), _mm512_mul_pd(dy, dy)),
+                                     _mm512_mul_pd(dz, dz));
+    __mmask8 keep = _mm512_mask_cmp_pd_mask(live, d2, _mm512_mul_pd(cut, cut), _CMP_LT_OQ);
+    if (in_clump)
+      keep &= static_cast<__mmask8>(~_mm256_cmpeq_epi32_mask(
+          _mm256_maskz_loadu_epi32(live, lv.iclump.data() + p), oc));
+    const __m256i spheres = _mm256_maskz_loadu_epi32(live, lv.isphere.data() + p);
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(out + m),
+                        _mm256_maskz_compress_epi32(keep, spheres));
+    m += __builtin_popcount(keep);
+  }
+  return m;
+}
+#pragma GCC pop_options
+#endif
+
+// ScanWide when `wide` (and built), else ScanScalar: the same rows.
+inline int Scan(bool wide, const Level& lv, int p0, int p1, const Probe& o, int* out, int m) {
+#if defined(DEMSVC_WIDE_SCAN)
+  if (wide) return ScanWide(lv, p0, p1, o, out, m);
+#else
+  (void)wide;
+#endif
+  return ScanScalar(lv, p0, p1, o, out, m);
+}
 
 }  // namespace
 
@@ -275,7 +381,9 @@ SphereListScratch::~SphereListScratch() = default;
 
 void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                      const std::vector<int>& clump, double skin, int threads, bool with_rolling,
-                     const NeighborList& old, NeighborList* out, SphereListScratch* scratch) {
+                     const NeighborList& old, NeighborList* out, SphereListScratch* scratch,
+                     SimdLevel simd) {
+  const bool wide = (simd == SimdLevel::kAuto ? BestSimd() : simd) == SimdLevel::kAvx512;
   SphereListScratch local;
   SphereListScratch::Impl& w = *(scratch != nullptr ? scratch : &local)->impl;
   const int n = static_cast<int>(x.size());
@@ -310,11 +418,11 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
     const int tid = omp_get_thread_num(), nt = omp_get_num_threads();
     const int i0 = static_cast<int>(static_cast<long>(n) * tid / nt);
     const int i1 = static_cast<int>(static_cast<long>(n) * (tid + 1) / nt);
-    // data() + offset, not &at[...]: with no spheres there are no levels and the vectors are
-    // empty, where operator[] binds a reference to null (UBSan, fuzz_scene: a scene whose
-    // bodies all come from factories starts with none).
-    long* my_at = at.data() + static_cast<size_t>(tid) * nl;
-    double* my_top = r_top.data() + static_cast<size_t>(tid) * nl;
+    // Counted in the thread's own arrays and written out once: the threads' slots of `at`
+    // share a cache line, and counting in them directly bounced that line between the cores
+    // at every sphere (the levels took 6.4 ms of a full-scale build).
+    std::vector<long> my_at(nl, 0);
+    std::vector<double> my_top(nl, 0.0);
     for (int i = i0; i < i1; ++i) {
       const int l =
           static_cast<int>(std::upper_bound(level_min.begin(), level_min.end(), r[i]) -
@@ -322,6 +430,10 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
       level_of[i] = l;
       ++my_at[l];
       my_top[l] = std::max(my_top[l], r[i]);
+    }
+    for (int l = 0; l < nl; ++l) {
+      at[static_cast<size_t>(tid) * nl + l] = my_at[l];
+      r_top[static_cast<size_t>(tid) * nl + l] = my_top[l];
     }
 #pragma omp barrier
 #pragma omp single
@@ -338,10 +450,10 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
         levels[l].members.resize(total);
       }
     }
-    for (int i = i0; i < i1; ++i) {
-      const int l = level_of[i];
-      levels[l].members[my_at[l]++] = i;
-    }
+    for (int l = 0; l < nl; ++l) my_at[l] = at[static_cast<size_t>(tid) * nl + l];
+    std::vector<int*> place(nl);
+    for (int l = 0; l < nl; ++l) place[l] = levels[l].members.data() + my_at[l];
+    for (int i = i0; i < i1; ++i) *place[level_of[i]]++ = i;
   }
   for (Level& lv : levels) {
     lv.cell = 2.0 * lv.r_max + skin;
@@ -367,14 +479,14 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
   std::vector<std::vector<int>>& part_other = w.part_other;
   part_other.resize(chunks);
   auto chunk_range = [&](int ch, long* p_begin, long* p_end) {
-    const long ni = static_cast<long>(levels[ch / per_level].items.size());
+    const long ni = static_cast<long>(levels[ch / per_level].size());
     const long c = ch % per_level;
     *p_begin = ni * c / per_level;
     *p_end = ni * (c + 1) / per_level;
   };
   std::vector<int>& counts = w.counts;
   counts.resize(n);
-  for (Level& lv : levels) lv.item_count.resize(lv.items.size());
+  for (Level& lv : levels) lv.item_count.resize(lv.size());
 #pragma omp parallel num_threads(threads)
   {
     std::vector<int> row(64);
@@ -386,40 +498,39 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
       mine.clear();
       long p_begin, p_end;
       chunk_range(ch, &p_begin, &p_end);
+      // The runs of the forward half-shell, found once per cell for all of its items (a cell
+      // holds two fine spheres at full scale, and finding them per item, with the dense
+      // grid's divisions to decode the cell, was much of the search's time).
+      int run_cell = -1, nruns = 0;
+      int runs[2 * 13];  // (dense: 5 runs of cells in x; hashed: 13 cells)
       for (long pi = p_begin; pi < p_end; ++pi) {
         int m_row = 0;
-        const Level::Item& me = own.items[pi];
+        const Probe me{own.ix[pi], own.iy[pi], own.iz[pi], own.ir[pi], skin, own.iclump[pi]};
         const Vec3 xi{me.x, me.y, me.z};
         const double ri = me.r;
-        const int ci = me.clump;
-        // Candidates of items [p0, p1) of level lv: branch-free, the row grown beforehand to
-        // hold them all. Everything in locals: through the captured references, each store
-        // into the row might have changed the count and the arrays' pointers, and the loop
-        // reloaded them every candidate (the build cost 1.6x more).
+        // Candidates of items [p0, p1) of level lv, the row grown beforehand to hold them all.
         auto scan = [&](const Level& lv) {
           return [&](int p0, int p1) {
-            if (static_cast<int>(row.size()) < m_row + p1 - p0) row.resize(2 * (m_row + p1 - p0));
-            int* const out_row = row.data();
-            const Level::Item* const it = lv.items.data();
-            const double x0 = xi.x, y0 = xi.y, z0 = xi.z, r0 = ri, sk = skin;
-            const int own_clump = ci;
-            int m = m_row;
-            for (int p = p0; p < p1; ++p) {
-              const Level::Item& q = it[p];
-              const double dx = x0 - q.x, dy = y0 - q.y, dz = z0 - q.z;
-              const double cut = r0 + q.r + sk;
-              const bool same_clump = own_clump >= 0 && q.clump == own_clump;
-              out_row[m] = q.sphere;
-              m += (dx * dx + dy * dy + dz * dz < cut * cut) & !same_clump;
-            }
-            m_row = m;
+            if (static_cast<int>(row.size()) < m_row + p1 - p0 + 8)
+              row.resize(2 * (m_row + p1 - p0 + 8));
+            m_row = Scan(wide, lv, p0, p1, me, row.data(), m_row);
           };
         };
         // Its own cell's later items, the forward half-shell (the level's cells are wide
         // enough that the cells around hold every partner), then every smaller level.
         const int cell = own.item_cell[pi];
+        if (cell != run_cell) {
+          run_cell = cell;
+          nruns = 0;
+          own.ForForward(cell, [&](int p0, int p1) {
+            if (p1 <= p0) return;
+            runs[2 * nruns] = p0;
+            runs[2 * nruns + 1] = p1;
+            ++nruns;
+          });
+        }
         scan(own)(static_cast<int>(pi) + 1, own.cell_start[cell + 1]);
-        own.ForForward(cell, scan(own));
+        for (int q = 0; q < nruns; ++q) scan(own)(runs[2 * q], runs[2 * q + 1]);
         for (int m = 0; m < li; ++m) {
           const Level& lv = levels[m];
           const double reach = ri + lv.r_max + skin;
@@ -436,9 +547,9 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
     // buffer) are copied to their places.
     for (int li = 0; li < nl; ++li) {
       const Level& own = levels[li];
-      const long ni = static_cast<long>(own.items.size());
+      const long ni = static_cast<long>(own.size());
 #pragma omp for schedule(static)
-      for (long pi = 0; pi < ni; ++pi) counts[own.items[pi].sphere] = own.item_count[pi];
+      for (long pi = 0; pi < ni; ++pi) counts[own.isphere[pi]] = own.item_count[pi];
     }
 #pragma omp single
     {
@@ -455,7 +566,7 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
       chunk_range(ch, &p_begin, &p_end);
       for (long pi = p_begin; pi < p_end; ++pi) {
         const int m = own.item_count[pi];
-        std::copy_n(src, m, out->other.data() + out->start[own.items[pi].sphere]);
+        std::copy_n(src, m, out->other.data() + out->start[own.isphere[pi]]);
         src += m;
       }
     }

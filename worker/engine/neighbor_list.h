@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "worker/engine/hertz_mindlin.h"
+#include "worker/engine/simulation.h"
 #include "worker/engine/vec3.h"
 
 namespace dem {
@@ -41,11 +42,13 @@ class SphereListScratch {
 };
 
 // Builds the sphere-sphere list; histories of pairs that were active in `old` are kept.
-// `with_rolling` allocates the EPSD torque history. `scratch` (optional) is reused.
+// `with_rolling` allocates the EPSD torque history. `scratch` (optional) is reused. `simd`:
+// the candidate scan's width (kAvx512 or the scalar one; kAuto: the widest here), which
+// changes nothing in the list.
 void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                      const std::vector<int>& clump, double skin, int threads, bool with_rolling,
                      const NeighborList& old, NeighborList* out,
-                     SphereListScratch* scratch = nullptr);
+                     SphereListScratch* scratch = nullptr, SimdLevel simd = SimdLevel::kAuto);
 
 // Fills `out` from rows built in parallel: `parts[t]` holds the partners of a contiguous run of
 // owners (in owner order across t), `counts[i]` the row length of owner i; then InitHistory.
