@@ -14,8 +14,9 @@ AttemptOutcome EndAttempt(const AttemptCounters& c, AttemptEnd how, const std::s
     o.error = "cancelled";
   } else if (how == AttemptEnd::kPermanent) {
     o.next = CaseState::kFailed;
-  } else if (how == AttemptEnd::kHandedBack && c.handbacks < kFreeHandbacks) {
+  } else if (how == AttemptEnd::kHandedBack && (c.progressed || c.handbacks < kFreeHandbacks)) {
     o.free_handback = true;
+    o.restart_count = c.progressed;
   } else if (c.attempts >= max_attempts) {
     o.next = CaseState::kFailed;
     o.error = how == AttemptEnd::kExpired ? o.error + "; no retry left"

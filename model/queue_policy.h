@@ -19,21 +19,27 @@ enum class AttemptEnd {
   kExpired,    // no heartbeat before the lease's deadline: retried if attempts remain
 };
 
-// A worker that stops on purpose does not use up an attempt the first kFreeHandbacks times;
-// later hand-backs count as attempts, so that a case handed back over and over by a faulty or
-// hostile worker ends instead of circling for ever.
+// A worker that stops on purpose does not use up an attempt. A hand-back after which the case
+// had got further than at the one before (its reported step passed that hand-back's) is
+// always free, and starts the count again: a long case stopped every night is not circling
+// (a standard grid case handed back at every session's end had used 7 of 10 in two days).
+// Hand-backs in a row that got no further are free the first kFreeHandbacks times, then
+// count as attempts, so that a case handed back over and over by a faulty or hostile worker
+// ends instead of circling for ever.
 inline constexpr int kFreeHandbacks = 10;
 
 struct AttemptCounters {
   int attempts = 0;   // leases so far, this one included
-  int handbacks = 0;  // free hand-backs so far
+  int handbacks = 0;  // free hand-backs since the case last got further
   bool cancel_requested = false;
+  bool progressed = false;  // (a hand-back) the case got further than at the last hand-back
 };
 
 struct AttemptOutcome {
   CaseState next = CaseState::kQueued;  // queued (retry), failed or cancelled
   std::string error;                    // the case's error text from now on
   bool free_handback = false;  // give the attempt back (attempts - 1) and count a hand-back
+  bool restart_count = false;  // (with free_handback) the count starts again at this one
 };
 
 // `reason`: the worker's words (kFailed, kPermanent, kHandedBack); `worker_id` names the worker

@@ -130,10 +130,12 @@ class JobStore {
     kPermanent,  // the case itself is bad: it fails
     kHandback,   // the worker stopped on purpose: queued again, the attempt not counted
   };
-  // Ends a lease without a result; a case whose cancel was requested ends cancelled.
+  // Ends a lease without a result; a case whose cancel was requested ends cancelled. `step`:
+  // the case's latest reported step (dem.v1.Progress.step; -1 when none), which tells a
+  // hand-back after progress from one that got no further (queue_policy.h).
   virtual Result<CaseRecord> Fail(int64_t case_id, const std::string& lease_id,
                                   const std::string& reason, FailKind kind, int max_attempts,
-                                  int64_t now) = 0;
+                                  int64_t now, int64_t step) = 0;
   // Returns every running case whose deadline has passed to the queue (or fails it after
   // max_attempts); returns the cases it changed, as they are now.
   virtual Result<std::vector<CaseRecord>> ExpireLeases(int64_t now, int max_attempts) = 0;

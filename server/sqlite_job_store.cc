@@ -76,6 +76,10 @@ CREATE INDEX progress_by_case ON progress_history(case_id, at_ms);
     R"sql(
 ALTER TABLE cases ADD COLUMN handbacks INTEGER NOT NULL DEFAULT 0;
 )sql",
+    // 3: the step of the last hand-back, so that one after progress is always free.
+    R"sql(
+ALTER TABLE cases ADD COLUMN handback_step INTEGER NOT NULL DEFAULT -1;
+)sql",
 };
 
 constexpr char kCaseColumns[] =
@@ -624,16 +628,21 @@ Result<CaseRecord> SqliteJobStore::EndLease(int64_t id, CaseState next, const st
   return GetCaseLocked(id);
 }
 
-int SqliteJobStore::HandbacksOf(int64_t case_id) {
-  Stmt q(db_, "SELECT handbacks FROM cases WHERE id = ?");
+SqliteJobStore::Handbacks SqliteJobStore::HandbacksOf(int64_t case_id) {
+  Stmt q(db_, "SELECT handbacks, handback_step FROM cases WHERE id = ?");
   q.Int(1, case_id);
   Status st;
-  return q.Next(&st) ? static_cast<int>(q.ColInt(0)) : 0;
+  Handbacks h;
+  if (q.Next(&st)) {
+    h.count = static_cast<int>(q.ColInt(0));
+    h.step = q.ColInt(1);
+  }
+  return h;
 }
 
 Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& lease_id,
                                         const std::string& reason, FailKind kind,
-                                        int max_attempts, int64_t now) {
+                                        int max_attempts, int64_t now, int64_t step) {
   std::lock_guard<std::mutex> lock(mu_);
   Txn txn(this);
   DEM_RETURN_IF_ERROR(txn.begin());
@@ -643,14 +652,16 @@ Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& leas
   const AttemptEnd how = kind == FailKind::kPermanent  ? AttemptEnd::kPermanent
                         : kind == FailKind::kHandback ? AttemptEnd::kHandedBack
                                                       : AttemptEnd::kFailed;
+  const Handbacks h = HandbacksOf(case_id);
   const AttemptOutcome o = EndAttempt(
-      {c->attempts, HandbacksOf(case_id), c->cancel_requested}, how, reason, c->worker_id,
+      {c->attempts, h.count, c->cancel_requested, step > h.step}, how, reason, c->worker_id,
       max_attempts);
   if (o.free_handback) {
     Stmt u(db_,
-           "UPDATE cases SET attempts = MAX(attempts - 1, 0), handbacks = handbacks + 1"
-           " WHERE id = ?");
-    u.Int(1, case_id);
+           "UPDATE cases SET attempts = MAX(attempts - 1, 0),"
+           " handbacks = CASE WHEN ?1 THEN 0 ELSE handbacks + 1 END,"
+           " handback_step = MAX(handback_step, ?2) WHERE id = ?3");
+    u.Int(1, o.restart_count ? 1 : 0).Int(2, step).Int(3, case_id);
     DEM_RETURN_IF_ERROR(u.Run());
   }
   c = EndLease(case_id, o.next, o.error, now);

@@ -52,7 +52,7 @@ class SqliteJobStore final : public JobStore {
                   int64_t now) override;
   Result<std::string> GetResult(int64_t case_id) override;
   Result<CaseRecord> Fail(int64_t case_id, const std::string& lease_id, const std::string& reason,
-                          FailKind kind, int max_attempts, int64_t now) override;
+                          FailKind kind, int max_attempts, int64_t now, int64_t step) override;
   Result<std::vector<CaseRecord>> ExpireLeases(int64_t now, int max_attempts) override;
   Result<std::vector<CaseRecord>> CancelCase(int64_t case_id, int64_t now) override;
   Result<std::vector<CaseRecord>> CancelSweep(int64_t sweep_id, int64_t now) override;
@@ -64,7 +64,13 @@ class SqliteJobStore final : public JobStore {
   Status Exec(const char* sql);
   Status Migrate();
   Result<CaseRecord> GetCaseLocked(int64_t id);
-  int HandbacksOf(int64_t case_id);
+  // The case's free hand-backs since it last got further, and the step of the last hand-back
+  // (-1: none).
+  struct Handbacks {
+    int count = 0;
+    int64_t step = -1;
+  };
+  Handbacks HandbacksOf(int64_t case_id);
   // Sets a leased case's next state and error, clears the lease; returns the case as it is.
   Result<CaseRecord> EndLease(int64_t id, CaseState next, const std::string& error, int64_t now);
   Result<std::vector<CaseRecord>> CasesWhere(const std::string& where, int64_t a, int64_t b,

@@ -91,7 +91,7 @@ grpc::Status WorkerServiceImpl::Lease(grpc::ServerContext* ctx, const v1::LeaseR
         DEM_GRPC_RETURN_IF_ERROR(b_->store
                                      ->Fail(c.id, c.lease_id, files.message(),
                                             JobStore::FailKind::kPermanent,
-                                            b_->options.max_attempts, b_->now_ms())
+                                            b_->options.max_attempts, b_->now_ms(), -1)
                                      .status());
         b_->hub->Notify(c.id, c.sweep_id);
         resp->Clear();
@@ -234,8 +234,14 @@ grpc::Status WorkerServiceImpl::Fail(grpc::ServerContext* ctx, const v1::FailReq
   const JobStore::FailKind kind = req->permanent()  ? JobStore::FailKind::kPermanent
                                   : req->handback() ? JobStore::FailKind::kHandback
                                                     : JobStore::FailKind::kRetry;
+  // The step the case had reached (its latest progress): a hand-back after progress is free.
+  int64_t step = -1;
+  if (const Result<CaseRecord> now = b_->store->GetCase(id); now.ok() && !now->progress.empty()) {
+    v1::Progress p;
+    if (p.ParseFromString(now->progress)) step = p.step();
+  }
   DEM_GRPC_ASSIGN(rec, b_->store->Fail(id, req->lease_id(), reason.empty() ? "failed" : reason,
-                                       kind, b_->options.max_attempts, b_->now_ms()));
+                                       kind, b_->options.max_attempts, b_->now_ms(), step));
   spdlog::info("case {} {}: {}", CaseId(id), Name(rec.state), rec.error);
   b_->hub->Notify(id, rec.sweep_id);
   if (rec.state == CaseState::kQueued) b_->work.Notify();

@@ -94,6 +94,22 @@ TEST(QueuePolicyTest, HandBacksAreFreeUpToTheirLimitThenCountAsAttempts) {
   EXPECT_FALSE(o.free_handback);
 }
 
+TEST(QueuePolicyTest, AHandBackAfterProgressIsFreeAndStartsTheCountAgain) {
+  AttemptOutcome o = EndAttempt({3, kFreeHandbacks + 4, false, /*progressed=*/true},
+                                AttemptEnd::kHandedBack, "handed back", "w1", kMax);
+  EXPECT_EQ(o.next, CaseState::kQueued);
+  EXPECT_TRUE(o.free_handback);
+  EXPECT_TRUE(o.restart_count);
+  o = EndAttempt({1, 2, false, /*progressed=*/false}, AttemptEnd::kHandedBack, "handed back",
+                 "w1", kMax);
+  EXPECT_TRUE(o.free_handback);
+  EXPECT_FALSE(o.restart_count);
+  // Progress does not make a failure or an expiry free.
+  o = EndAttempt({3, 0, false, true}, AttemptEnd::kFailed, "disk full", "w1", kMax);
+  EXPECT_EQ(o.next, CaseState::kFailed);
+  EXPECT_FALSE(o.free_handback);
+}
+
 TEST(QueuePolicyTest, ACancelAskedForEndsCancelledWhateverEndedTheAttempt) {
   for (AttemptEnd how : {AttemptEnd::kFailed, AttemptEnd::kPermanent, AttemptEnd::kHandedBack,
                          AttemptEnd::kExpired}) {

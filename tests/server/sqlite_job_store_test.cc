@@ -165,19 +165,19 @@ TEST_F(StoreTest, CompleteStoresTheResultOnceAndFailDecidesRetry) {
   EXPECT_EQ(store_->ListArtifacts(a->id)->size(), 1u);
   EXPECT_EQ(store_->GetCase(a->id)->state, CaseState::kSucceeded);
   // A worker's own trouble requeues; a bad case fails for good.
-  auto f = store_->Fail(b->id, (*lb)->lease_id, "out of memory", JobStore::FailKind::kRetry, 3, 40);
+  auto f = store_->Fail(b->id, (*lb)->lease_id, "out of memory", JobStore::FailKind::kRetry, 3, 40, -1);
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->state, CaseState::kQueued);
   EXPECT_EQ(f->attempts, 1);
   // A worker that stops on purpose hands the case back without using up an attempt.
   auto lb2 = store_->LeaseNext("w", 45, 1000);
   EXPECT_EQ((*lb2)->attempts, 2);
-  f = store_->Fail(b->id, (*lb2)->lease_id, "handed back", JobStore::FailKind::kHandback, 3, 46);
+  f = store_->Fail(b->id, (*lb2)->lease_id, "handed back", JobStore::FailKind::kHandback, 3, 46, -1);
   EXPECT_EQ(f->state, CaseState::kQueued);
   EXPECT_EQ(f->attempts, 1);
   lb2 = store_->LeaseNext("w", 50, 1000);
   f = store_->Fail(b->id, (*lb2)->lease_id, "bad parameters", JobStore::FailKind::kPermanent, 3,
-                   60);
+                   60, -1);
   ASSERT_TRUE(f.ok());
   EXPECT_EQ(f->state, CaseState::kFailed);
   EXPECT_EQ(f->error, "bad parameters");
@@ -193,7 +193,7 @@ TEST_F(StoreTest, ACaseHandedBackOverAndOverUsesUpItsAttempts) {
     auto l = store_->LeaseNext("w", now, 1000);
     ASSERT_TRUE(l.ok() && l->has_value());
     auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,
-                          3, ++now);
+                          3, ++now, -1);
     ASSERT_TRUE(f.ok());
     EXPECT_EQ(f->state, CaseState::kQueued) << i;
     EXPECT_EQ(f->attempts, 0) << i;
@@ -203,12 +203,42 @@ TEST_F(StoreTest, ACaseHandedBackOverAndOverUsesUpItsAttempts) {
     ASSERT_TRUE(l.ok() && l->has_value());
     EXPECT_EQ((*l)->attempts, attempt);
     auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,
-                          3, ++now);
+                          3, ++now, -1);
     ASSERT_TRUE(f.ok());
     EXPECT_EQ(f->state, attempt < 3 ? CaseState::kQueued : CaseState::kFailed) << attempt;
   }
   EXPECT_NE(store_->GetCase(a->id)->error.find("no retry left"), std::string::npos)
       << store_->GetCase(a->id)->error;
+}
+
+// A long case stopped again and again (a standard grid case handed back at the end of every
+// session) is not circling: each hand-back after the case got further is free and starts the
+// count again, however many there were; hand-backs that get no further still use it up.
+TEST_F(StoreTest, HandBacksAfterProgressAreAlwaysFree) {
+  auto a = store_->AddCase(Case(30, 0), "", 0);
+  int64_t now = 10;
+  auto hand_back = [&](int64_t step) {
+    auto l = store_->LeaseNext("w", now, 1000);
+    EXPECT_TRUE(l.ok() && l->has_value());
+    auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,
+                          3, ++now, step);
+    EXPECT_TRUE(f.ok());
+    return *f;
+  };
+  for (int i = 0; i < 3 * kFreeHandbacks; ++i) {
+    const CaseRecord f = hand_back(1000 * (i + 1));
+    EXPECT_EQ(f.state, CaseState::kQueued) << i;
+    EXPECT_EQ(f.attempts, 0) << i;
+  }
+  // Stuck at the last step (or below it): free kFreeHandbacks times, then attempts.
+  for (int i = 0; i < kFreeHandbacks; ++i) {
+    const CaseRecord f = hand_back(i % 2 == 0 ? 30000 : 29000);
+    EXPECT_EQ(f.state, CaseState::kQueued) << i;
+    EXPECT_EQ(f.attempts, 0) << i;
+  }
+  EXPECT_EQ(hand_back(30000).attempts, 1);
+  EXPECT_EQ(hand_back(30000).attempts, 2);
+  EXPECT_EQ(hand_back(30000).state, CaseState::kFailed);
 }
 
 TEST_F(StoreTest, CancelEndsQueuedCasesAndFlagsRunningOnes) {
@@ -225,7 +255,7 @@ TEST_F(StoreTest, CancelEndsQueuedCasesAndFlagsRunningOnes) {
   EXPECT_TRUE(r->cancel_requested);
   EXPECT_EQ(r->sweep_id, sweep->id);
   auto f = store_->Fail((*running)->id, (*running)->lease_id, "stopped",
-                        JobStore::FailKind::kRetry, 3, 40);
+                        JobStore::FailKind::kRetry, 3, 40, -1);
   EXPECT_EQ(f->state, CaseState::kCancelled);
   EXPECT_FALSE(store_->LeaseNext("w", 50, 1000)->has_value());
 }
@@ -253,7 +283,8 @@ TEST_F(StoreTest, ASchemaOneDatabaseIsMigrated) {
   auto a = store_->AddCase(Case(45, 30), "", 0);
   store_.reset();
   ASSERT_EQ(std::system(("sqlite3 " + path_ +
-                         " 'ALTER TABLE cases DROP COLUMN handbacks; PRAGMA user_version=1'")
+                         " 'ALTER TABLE cases DROP COLUMN handbacks;"
+                         " ALTER TABLE cases DROP COLUMN handback_step; PRAGMA user_version=1'")
                             .c_str()),
             0);
   Reopen();
@@ -261,8 +292,29 @@ TEST_F(StoreTest, ASchemaOneDatabaseIsMigrated) {
   auto l = store_->LeaseNext("w", 10, 1000);
   ASSERT_TRUE(l.ok() && l->has_value());
   EXPECT_TRUE(store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback, 3,
-                           20)
+                           20, -1)
                   .ok());
+}
+
+// A database of schema 2 (before the hand-back step) gains the column: its first hand-back
+// after progress is free whatever its count.
+TEST_F(StoreTest, ASchemaTwoDatabaseIsMigrated) {
+  auto a = store_->AddCase(Case(45, 30), "", 0);
+  store_.reset();
+  ASSERT_EQ(std::system(("sqlite3 " + path_ +
+                         " 'ALTER TABLE cases DROP COLUMN handback_step; UPDATE cases SET"
+                         " handbacks = " + std::to_string(kFreeHandbacks + 3) +
+                         "; PRAGMA user_version=2'")
+                            .c_str()),
+            0);
+  Reopen();
+  auto l = store_->LeaseNext("w", 10, 1000);
+  ASSERT_TRUE(l.ok() && l->has_value());
+  auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback, 3,
+                        20, 5000);
+  ASSERT_TRUE(f.ok());
+  EXPECT_EQ(f->state, CaseState::kQueued);
+  EXPECT_EQ(f->attempts, 0);
 }
 
 // 18.10: a database that fails SQLite's integrity check was served without a word.
