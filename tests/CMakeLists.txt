@@ -75,6 +75,10 @@ foreach(entry service_test:SweepTest service_test:WorkerCrashTest service_test:L
                        ENVIRONMENT "DEMSVC_BUILD=${PROJECT_BINARY_DIR}")
 endforeach()
 
+# `dem-worker --version` names the build, as result.json's engine_version does.
+add_test(NAME worker.version COMMAND dem-worker --version)
+set_tests_properties(worker.version PROPERTIES PASS_REGULAR_EXPRESSION "^dem-worker [0-9]+\\.[0-9]+\\.[0-9]+")
+
 # The soak test's short version: 20 s of chaos (a worker SIGKILLed every 5 s, demd every 8 s)
 # under submitting, watching, cancelling and downloading clients; nothing lost or duplicated.
 add_test(NAME service.Soak

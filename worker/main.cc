@@ -392,6 +392,7 @@ void PrintMainUsage(FILE* f) {
   std::fprintf(f,
                "usage: dem-worker COMMAND [ARGS...]\n"
                "       dem-worker COMMAND --help\n"
+               "       dem-worker --version   the engine's version (as result.json records it)\n"
                "\n"
                "commands:\n");
   for (const Command& c : kCommands) std::fprintf(f, "  %-10s %s\n", c.name, c.summary);
@@ -409,6 +410,10 @@ int main(int argc, char** argv) {
   const std::string name = argv[1];
   if (name == "-h" || name == "--help" || name == "help") {
     PrintMainUsage(stdout);
+    return kExitOk;
+  }
+  if (name == "--version") {
+    std::printf("dem-worker %s\n", dem::scenario::EngineVersion());
     return kExitOk;
   }
   for (const Command& c : kCommands) {

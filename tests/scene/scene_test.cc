@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -538,7 +539,8 @@ class ResumeTest : public ::testing::Test {
 
   // Runs the scene into `dir`; `cancel_at_poll` > 0 stops it at that cancellation poll.
   Result<RunSummary> Run(const std::string& dir, bool resume, int cancel_at_poll,
-                         const std::string& key = "k") {
+                         const std::string& key = "k", bool must_match = true,
+                         std::function<void(long)> on_point_ignored = nullptr) {
     Result<BuiltScene> b = BuildSimulation(scene_, {.threads = 2});
     if (!b.ok()) return b.status();
     RunnerOptions ro;
@@ -547,6 +549,8 @@ class ResumeTest : public ::testing::Test {
     ro.resume_interval_s = 1e9;  // points on cancelling only
     ro.resume = resume;
     ro.resume_key = key;
+    ro.resume_key_must_match = must_match;
+    ro.on_point_ignored = std::move(on_point_ignored);
     int polls = 0;
     ro.cancelled = [&] { return ++polls == cancel_at_poll; };
     ro.save_state = [] { return std::string("caller state"); };
@@ -642,6 +646,25 @@ TEST_F(ResumeTest, APointOfAnotherRunIsRefusedOrIgnored) {
   EXPECT_EQ(c->stop_reason, StopReason::kEndTime);
   EXPECT_FALSE(std::filesystem::exists(dir + "/resume_state.bin"));
   EXPECT_FALSE(std::filesystem::exists(dir + "/resume_50.bin"));
+  // demd's workers do not insist (resume_key_must_match off): the point is ignored and the
+  // run starts afresh, the runner saying at which step the point stood (the worker logs it).
+  ASSERT_TRUE(Run(dir, true, 5, "case A").ok());
+  const Result<ResumePointInfo> point = ReadResumePoint(dir);
+  ASSERT_TRUE(point.ok() && point->exists);
+  std::vector<long> ignored;
+  Result<RunSummary> d =
+      Run(dir, true, 0, "case B", false, [&](long step) { ignored.push_back(step); });
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->resumed_at_step, -1);
+  EXPECT_EQ(ignored, std::vector<long>{point->step});
+  // Its own point is taken, not reported.
+  ASSERT_TRUE(Run(dir, true, 5, "case B").ok());
+  ignored.clear();
+  Result<RunSummary> e =
+      Run(dir, true, 0, "case B", false, [&](long step) { ignored.push_back(step); });
+  ASSERT_TRUE(e.ok()) << e.status().message();
+  EXPECT_GT(e->resumed_at_step, 0);
+  EXPECT_TRUE(ignored.empty());
 }
 
 TEST(ExampleScenesTest, LoadAndBuild) {

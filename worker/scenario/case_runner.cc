@@ -138,6 +138,7 @@ Result<CaseResult> RunCase(const CaseSpec& spec, const CaseRunOptions& options) 
   ro.resume_interval_s = options.resume_interval_s;
   ro.resume = options.resume;
   ro.resume_key_must_match = options.resume_key_must_match;
+  ro.on_point_ignored = options.on_point_ignored;
   ro.resume_key = CaseResumeKey(spec);
   ro.save_state = [&] { return EncodeSeries(result.series); };
   ro.load_state = [&](const std::string& bytes) { return DecodeSeries(bytes, &result.series); };

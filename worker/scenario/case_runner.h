@@ -44,6 +44,7 @@ struct CaseRunOptions {
   double resume_interval_s = 0;
   bool resume = false;
   bool resume_key_must_match = true;
+  std::function<void(long step)> on_point_ignored;  // scene::RunnerOptions'
 };
 
 // The fingerprint of a case's resume points: the case (slope, stone, replicate, preset, seed),

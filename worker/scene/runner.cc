@@ -417,6 +417,7 @@ Result<std::optional<ResumeState>> FindResumePoint(const RunnerOptions& options)
           "\", this run is \"" + options.resume_key +
           "\"); start afresh (dem-worker run --fresh) or use another output directory");
     }
+    if (options.on_point_ignored) options.on_point_ignored((*st)->step);
     st->reset();
   }
   return st;

@@ -69,6 +69,9 @@ struct RunnerOptions {
   bool resume = false;
   bool resume_key_must_match = true;
   std::string resume_key;
+  // Called with the point's step when a point of another resume_key is ignored (the run
+  // then starts afresh), so that the caller can say so.
+  std::function<void(long step)> on_point_ignored;
   std::function<std::string()> save_state;                // the caller's state at a point
   std::function<Status(const std::string&)> load_state;  // ... given back on resuming
 };

@@ -349,14 +349,13 @@ fs::path Agent::CaseFolder(const v1::LeaseResponse& lease) const {
   return dir;
 }
 
-// The runner starts afresh, without a word, when the case's folder holds a resume point made
-// under another key (another engine build, or other parameters): say so here.
-void WarnIfPointIsOfAnotherRun(const std::string& case_id, const fs::path& dir,
-                               const std::string& key) {
-  Result<scene::ResumePointInfo> point = scene::ReadResumePoint(dir.string());
-  if (point.ok() && point->exists && point->key != key)
+// What the runner calls when it ignores the case's resume point (made under another key:
+// another engine build, or other parameters) and starts afresh: say so.
+std::function<void(long)> SayPointIgnored(const std::string& case_id) {
+  return [case_id](long step) {
     spdlog::warn("case {}: the resume point at step {} was made by another engine build or "
-                 "for other parameters; starting afresh", case_id, point->step);
+                 "for other parameters; starting afresh", case_id, step);
+  };
 }
 
 void Agent::OnProgress(const scene::RunProgress& p, double settle_cap, double total_cap,
@@ -400,11 +399,11 @@ Attempt Agent::RunFlume(const v1::LeaseResponse& lease, const fs::path& dir) {
   ro.resume_interval_s = o_.resume_every_s;
   ro.resume = true;
   ro.resume_key_must_match = false;
+  ro.on_point_ignored = SayPointIgnored(lease.case_id());
   ro.on_sample = [&](const analysis::CaseSample& s) {
     std::lock_guard<std::mutex> lock(mu_);
     progress_.set_mass_arrived_kg(s.arrived.fine + s.arrived.coarse);
   };
-  WarnIfPointIsOfAnotherRun(lease.case_id(), dir, scenario::CaseResumeKey(spec));
   const Result<scenario::CaseResult> r = Catching<scenario::CaseResult>(
       [&] { return scenario::RunCase(spec, ro); });
   if (!r.ok()) {
@@ -475,7 +474,7 @@ Result<scene::RunSummary> Agent::RunScene(const v1::LeaseResponse& lease, const 
   ro.resume = true;
   ro.resume_key_must_match = false;
   ro.resume_key = scene::SceneResumeKey(sp.scene_json(), *sc, scenario::EngineVersion());
-  WarnIfPointIsOfAnotherRun(lease.case_id(), dir, ro.resume_key);
+  ro.on_point_ignored = SayPointIgnored(lease.case_id());
   Result<scene::RunSummary> summary = scene::RunScene(*sc, &*built, ro);
   if (!summary.ok()) return summary.status();
   a->interrupted = summary->stop_reason == StopReason::kInterrupted;
