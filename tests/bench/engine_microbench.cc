@@ -85,18 +85,27 @@ void BM_FlumeSphereList(benchmark::State& state) {
     clump.push_back(s.body);  // each body's spheres are one clump
   }
   const double skin = 0.5 * *std::min_element(r.begin(), r.end());  // the engine's default
+  // Second argument: 0 the scalar candidate scan (what a CPU without AVX-512 runs), 1 the
+  // widest here.
+  const dem::SimdLevel simd = state.range(1) == 0 ? dem::SimdLevel::kSse2 : dem::SimdLevel::kAuto;
   dem::NeighborList a, c;
   dem::SphereListScratch scratch;
   long pairs = 0;
   for (auto _ : state) {
-    dem::BuildSphereList(x, r, clump, skin, o.threads, false, c, &a, &scratch);
+    dem::BuildSphereList(x, r, clump, skin, o.threads, false, c, &a, &scratch, simd);
     std::swap(a, c);
     pairs = static_cast<long>(c.size());
   }
   state.counters["pairs"] = static_cast<double>(pairs);
   state.counters["spheres"] = static_cast<double>(x.size());
 }
-BENCHMARK(BM_FlumeSphereList)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FlumeSphereList)
+    ->ArgNames({"threads", "wide"})
+    ->Args({1, 0})
+    ->Args({1, 1})
+    ->Args({2, 0})
+    ->Args({2, 1})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 
