@@ -24,8 +24,9 @@ enum class AttemptEnd {
 // always free, and starts the count again: a long case stopped every night is not circling
 // (a standard grid case handed back at every session's end had used 7 of 10 in two days).
 // Hand-backs in a row that got no further are free the first kFreeHandbacks times, then
-// count as attempts, so that a case handed back over and over by a faulty or hostile worker
-// ends instead of circling for ever.
+// count as attempts, so that a case handed back over and over by a faulty worker ends
+// instead of circling for ever. (The step is the worker's word, as its results are: a worker
+// token is trusted with both.)
 inline constexpr int kFreeHandbacks = 10;
 
 struct AttemptCounters {

@@ -628,15 +628,17 @@ Result<CaseRecord> SqliteJobStore::EndLease(int64_t id, CaseState next, const st
   return GetCaseLocked(id);
 }
 
-SqliteJobStore::Handbacks SqliteJobStore::HandbacksOf(int64_t case_id) {
+Result<SqliteJobStore::Handbacks> SqliteJobStore::HandbacksOf(int64_t case_id) {
   Stmt q(db_, "SELECT handbacks, handback_step FROM cases WHERE id = ?");
   q.Int(1, case_id);
   Status st;
-  Handbacks h;
-  if (q.Next(&st)) {
-    h.count = static_cast<int>(q.ColInt(0));
-    h.step = q.ColInt(1);
+  if (!q.Next(&st)) {
+    DEM_RETURN_IF_ERROR(st);
+    return Status::NotFound("case c-" + std::to_string(case_id) + " not found");
   }
+  Handbacks h;
+  h.count = static_cast<int>(q.ColInt(0));
+  h.step = q.ColInt(1);
   return h;
 }
 
@@ -652,9 +654,10 @@ Result<CaseRecord> SqliteJobStore::Fail(int64_t case_id, const std::string& leas
   const AttemptEnd how = kind == FailKind::kPermanent  ? AttemptEnd::kPermanent
                         : kind == FailKind::kHandback ? AttemptEnd::kHandedBack
                                                       : AttemptEnd::kFailed;
-  const Handbacks h = HandbacksOf(case_id);
+  const Result<Handbacks> h = HandbacksOf(case_id);
+  if (!h.ok()) return h.status();
   const AttemptOutcome o = EndAttempt(
-      {c->attempts, h.count, c->cancel_requested, step > h.step}, how, reason, c->worker_id,
+      {c->attempts, h->count, c->cancel_requested, step > h->step}, how, reason, c->worker_id,
       max_attempts);
   if (o.free_handback) {
     Stmt u(db_,

@@ -70,7 +70,7 @@ class SqliteJobStore final : public JobStore {
     int count = 0;
     int64_t step = -1;
   };
-  Handbacks HandbacksOf(int64_t case_id);
+  Result<Handbacks> HandbacksOf(int64_t case_id);
   // Sets a leased case's next state and error, clears the lease; returns the case as it is.
   Result<CaseRecord> EndLease(int64_t id, CaseState next, const std::string& error, int64_t now);
   Result<std::vector<CaseRecord>> CasesWhere(const std::string& where, int64_t a, int64_t b,

@@ -4,6 +4,10 @@ include(GoogleTest)
 file(GLOB ENGINE_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/engine/*_test.cc)
 add_executable(engine_tests ${ENGINE_TEST_SOURCES})
 target_link_libraries(engine_tests PRIVATE dem_engine GTest::gtest_main)
+# The brute-force neighbour search without FMA contraction, as the engine's list is built (a
+# DEMSVC_NATIVE build could otherwise fuse it and disagree on pairs within ulps of their cut).
+set_source_files_properties(${CMAKE_CURRENT_SOURCE_DIR}/engine/neighbor_list_test.cc
+                            PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 # GCC 12 at -O3 warns falsely about std::string copies (as for server_tests below).
 target_compile_options(engine_tests PRIVATE -Wno-restrict)
 gtest_discover_tests(engine_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

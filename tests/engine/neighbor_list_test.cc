@@ -78,8 +78,9 @@ std::vector<std::vector<int>> BruteForce(const Cloud& c, double skin) {
 void ExpectSameAsBruteForce(const Cloud& c, double skin, int threads) {
   const auto want = BruteForce(c, skin);
   const int n = static_cast<int>(c.x.size());
+  // (kSse2 is the scalar scan in every build, whatever its contact kernel's base width.)
   for (SimdLevel simd : {SimdLevel::kSse2, SimdLevel::kAvx512}) {
-    if (!SimdAvailable(simd)) {
+    if (simd == SimdLevel::kAvx512 && !SimdAvailable(simd)) {
       std::printf("  (no %s scan on this CPU or build)\n", SimdName(simd));
       continue;
     }

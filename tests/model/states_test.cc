@@ -104,7 +104,7 @@ TEST(QueuePolicyTest, AHandBackAfterProgressIsFreeAndStartsTheCountAgain) {
                  "w1", kMax);
   EXPECT_TRUE(o.free_handback);
   EXPECT_FALSE(o.restart_count);
-  // Progress does not make a failure or an expiry free.
+  // Progress does not make a failure free.
   o = EndAttempt({3, 0, false, true}, AttemptEnd::kFailed, "disk full", "w1", kMax);
   EXPECT_EQ(o.next, CaseState::kFailed);
   EXPECT_FALSE(o.free_handback);

@@ -219,10 +219,16 @@ TEST_F(StoreTest, HandBacksAfterProgressAreAlwaysFree) {
   int64_t now = 10;
   auto hand_back = [&](int64_t step) {
     auto l = store_->LeaseNext("w", now, 1000);
-    EXPECT_TRUE(l.ok() && l->has_value());
+    if (!l.ok() || !l->has_value()) {
+      ADD_FAILURE() << "nothing to lease";
+      return CaseRecord{};
+    }
     auto f = store_->Fail(a->id, (*l)->lease_id, "handed back", JobStore::FailKind::kHandback,
                           3, ++now, step);
-    EXPECT_TRUE(f.ok());
+    if (!f.ok()) {
+      ADD_FAILURE() << f.status().message();
+      return CaseRecord{};
+    }
     return *f;
   };
   for (int i = 0; i < 3 * kFreeHandbacks; ++i) {

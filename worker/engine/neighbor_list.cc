@@ -137,8 +137,8 @@ struct Level {
     const size_t nm = members.size();
     mc.resize(nm);
     Cell hi{0, 0, 0};
-    // The members' cells and their box, in parallel (the counting and the scatter below stay
-    // serial: per-thread counts over the dense grid's 1.3M cells cost what they saved).
+    // The members' cells and their box, in parallel (the counting below stays serial:
+    // per-thread counts over the dense grid's 1.3M cells cost what they saved).
     if (nm > 0) lo = hi = CellOf(x[members[0]]);
     const Cell first = lo;
 #pragma omp parallel num_threads(threads)
@@ -383,7 +383,9 @@ void BuildSphereList(const std::vector<Vec3>& x, const std::vector<double>& r,
                      const std::vector<int>& clump, double skin, int threads, bool with_rolling,
                      const NeighborList& old, NeighborList* out, SphereListScratch* scratch,
                      SimdLevel simd) {
-  const bool wide = (simd == SimdLevel::kAuto ? BestSimd() : simd) == SimdLevel::kAvx512;
+  // (kAvx512 asked for on a CPU without it falls back to the scalar scan, not to a fault.)
+  const bool wide = (simd == SimdLevel::kAuto ? BestSimd() : simd) == SimdLevel::kAvx512 &&
+                    SimdAvailable(SimdLevel::kAvx512);
   SphereListScratch local;
   SphereListScratch::Impl& w = *(scratch != nullptr ? scratch : &local)->impl;
   const int n = static_cast<int>(x.size());
