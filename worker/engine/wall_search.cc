@@ -162,7 +162,18 @@ void BuildWallList(const std::vector<Vec3>& x, const std::vector<double>& r, dou
       // Listed within reach; the gap is the least distance beyond it (outside a tested box,
       // or in no cell of the primitive, a primitive is farther than reach_max from x).
       double gi = gap_reach;
+      // Beyond this a primitive is neither listed nor nearer than the gap's cap; a finite one
+      // is at least as far as its plane, whose distance costs a dot product (the closest point
+      // on the flume's tilted rectangles, whose boxes hold most of the fill, was most of the
+      // search). The slack covers the two distances' rounding.
+      const double cutoff = r[i] + (gap == nullptr ? skin : gap_reach);
+      const double slack =
+          1e-15 + 1e-12 * (std::abs(xi.x) + std::abs(xi.y) + std::abs(xi.z) + cutoff);
       auto consider = [&](int p) {
+        const WallPrimitive& pr = prims[p];
+        if (pr.kind != PrimitiveKind::kPlane &&
+            std::abs(Dot(xi - (pr.a + wall_offset[pr.wall]), pr.n)) >= cutoff + slack)
+          return;
         if (gap == nullptr) {
           if (Near(prims[p], wall_offset[prims[p].wall], xi, reach)) row.push_back(p);
           return;
