@@ -282,6 +282,43 @@ class HostileTest(ServiceCase):
         self.assertIn("sent %d, %s" % (first[1], first[2]), fail.reason)
         self.assertIn("3 uploads lost; giving up", fail.reason)
 
+    def test_a_case_handed_back_after_progress_never_runs_out_of_attempts(self):
+        # Session 25: a hand-back was free the first 10 times only, so a long case stopped
+        # every night failed at its 13th stop. Now one after the case got further (the step
+        # demd last had from its worker passes the last hand-back's) is always free; only
+        # hand-backs that get no further use up the 10 and then the attempts.
+        pb = stubs()
+        s = self.make("handbacks")
+        s.start_demd()
+        ch = s.channel()
+        jobs = pb.js_grpc.JobServiceStub(ch)
+        work = pb.ws_grpc.WorkerServiceStub(ch)
+        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(
+            spec=pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")))
+
+        def hand_back(step):
+            lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
+            self.assertEqual(lease.case_id, sub.case.id)
+            report = pb.ws.ProgressReport(case_id=lease.case_id, lease_id=lease.lease_id,
+                                          last=True,
+                                          progress=pb.job.Progress(phase="running", step=step))
+            list(work.StreamProgress(iter([report])))
+            work.Fail(pb.ws.FailRequest(case_id=lease.case_id, lease_id=lease.lease_id,
+                                        reason="worker stopping; handed back", handback=True))
+            return jobs.GetCase(pb.js.GetCaseRequest(id=sub.case.id))
+
+        for night in range(15):
+            got = hand_back(1000 * (night + 1))
+            self.assertEqual(got.state, pb.job.JOB_STATE_QUEUED, night)
+            self.assertEqual(got.attempts, 0, night)
+        for stuck in range(10):
+            self.assertEqual(hand_back(15000).attempts, 0, stuck)
+        self.assertEqual(hand_back(15000).attempts, 1)
+        self.assertEqual(hand_back(15000).attempts, 2)
+        got = hand_back(15000)
+        self.assertEqual(got.state, pb.job.JOB_STATE_FAILED)
+        self.assertIn("no retry left", got.error)
+
     def test_a_long_reason_cut_inside_a_character_leaves_listings_working(self):
         # 18.4: the reason was cut at byte 2,000 inside a character; from then on GetCase of
         # that case, ListCases and demctl list failed for everyone.
