@@ -23,6 +23,19 @@ import grpc  # noqa: E402
 
 
 class HostileTest(ServiceCase):
+    def demd_with_a_tiny_case(self, name):
+        """demd (no workers) with one tiny 45/30 case queued: the stubs' modules, the set-up,
+        its channel, the job and worker stubs and the submission."""
+        pb = stubs()
+        s = self.make(name)
+        s.start_demd()
+        ch = s.channel()
+        jobs = pb.js_grpc.JobServiceStub(ch)
+        work = pb.ws_grpc.WorkerServiceStub(ch)
+        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(
+            spec=pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")))
+        return pb, s, ch, jobs, work, sub
+
     def test_a_case_past_every_count_fails_with_its_cause_and_the_worker_lives(self):
         # 18.1: density 1e-300 passes the range check, but makes 30 kg ~1e305 particles; the
         # count overflowed lround and the worker died by SIGABRT on each lease. 18.7: demd now
@@ -62,14 +75,7 @@ class HostileTest(ServiceCase):
     def test_an_upload_that_did_not_arrive_whole_is_refused(self):
         # 18.3: a message that does not parse ends the server's reading like the end of the
         # stream; it was taken as the end, the file stored truncated and OK returned.
-        pb = stubs()
-        s = self.make("upload")
-        s.start_demd()
-        ch = s.channel()
-        jobs = pb.js_grpc.JobServiceStub(ch)
-        work = pb.ws_grpc.WorkerServiceStub(ch)
-        spec = pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")
-        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=spec))
+        pb, s, ch, jobs, work, sub = self.demd_with_a_tiny_case("upload")
         lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
         self.assertEqual(lease.case_id, sub.case.id)
         data = b"0123456789" * 1000
@@ -129,14 +135,7 @@ class HostileTest(ServiceCase):
     def test_a_progress_stream_cut_by_a_corrupt_message_is_not_ok(self):
         # 18.3, the progress half: a message that does not parse ended the stream with OK, like
         # the worker's own end. The worker now closes with a report marked `last`.
-        pb = stubs()
-        s = self.make("progress")
-        s.start_demd()
-        ch = s.channel()
-        jobs = pb.js_grpc.JobServiceStub(ch)
-        work = pb.ws_grpc.WorkerServiceStub(ch)
-        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(
-            spec=pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")))
+        pb, s, ch, jobs, work, sub = self.demd_with_a_tiny_case("progress")
         lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
         self.assertEqual(lease.case_id, sub.case.id)
 
@@ -287,14 +286,7 @@ class HostileTest(ServiceCase):
         # every night failed at its 13th stop. Now one after the case got further (the step
         # demd last had from its worker passes the last hand-back's) is always free; only
         # hand-backs that get no further use up the 10 and then the attempts.
-        pb = stubs()
-        s = self.make("handbacks")
-        s.start_demd()
-        ch = s.channel()
-        jobs = pb.js_grpc.JobServiceStub(ch)
-        work = pb.ws_grpc.WorkerServiceStub(ch)
-        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(
-            spec=pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")))
+        pb, s, ch, jobs, work, sub = self.demd_with_a_tiny_case("handbacks")
 
         def hand_back(step):
             lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
@@ -322,14 +314,7 @@ class HostileTest(ServiceCase):
     def test_a_long_reason_cut_inside_a_character_leaves_listings_working(self):
         # 18.4: the reason was cut at byte 2,000 inside a character; from then on GetCase of
         # that case, ListCases and demctl list failed for everyone.
-        pb = stubs()
-        s = self.make("utf8")
-        s.start_demd()
-        ch = s.channel()
-        jobs = pb.js_grpc.JobServiceStub(ch)
-        work = pb.ws_grpc.WorkerServiceStub(ch)
-        spec = pb.case.CaseSpec(slope_deg=45, stone_pct=30, preset="tiny")
-        sub = jobs.SubmitCase(pb.js.SubmitCaseRequest(spec=spec))
+        pb, s, ch, jobs, work, sub = self.demd_with_a_tiny_case("utf8")
         lease = work.Lease(pb.ws.LeaseRequest(worker_id="w", wait_s=1))
         reason = "x" * 1999 + "\u00e9" * 10
         work.Fail(pb.ws.FailRequest(case_id=lease.case_id, lease_id=lease.lease_id,
